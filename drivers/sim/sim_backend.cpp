@@ -1,5 +1,8 @@
 #include "sim/sim_backend.hpp"
 
+#include <time.h>
+
+#include <cerrno>
 #include <cmath>
 
 namespace armd::sim {
@@ -35,7 +38,31 @@ bool SimBackend::faultActive(SimFault::Kind kind, int joint) const noexcept {
   return false;
 }
 
+void SimBackend::blockIfDue(SimFault::Kind kind) noexcept {
+  for (int f = 0; f < settings_.fault_count; ++f) {
+    const SimFault& fault = settings_.faults[f];
+    if (fault.kind != kind || block_done_[f] || time_s_ < fault.time_s) continue;
+    block_done_[f] = true;
+    if (settings_.realtime_clock) {  // the HAL's own blocking I/O, as a hung DAQ call would be
+      timespec until;
+      clock_gettime(CLOCK_MONOTONIC, &until);
+      const long ns = static_cast<long>(std::llround(fault.duration_s * 1e9));
+      until.tv_sec += ns / 1000000000L;
+      until.tv_nsec += ns % 1000000000L;
+      if (until.tv_nsec >= 1000000000L) {
+        until.tv_nsec -= 1000000000L;
+        ++until.tv_sec;
+      }
+      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &until, nullptr) == EINTR) {
+      }
+    }
+    const long periods = std::lround(fault.duration_s * settings_.rate_hz);
+    for (long k = 0; k < periods; ++k) advance(last_volts_);  // the DAC holds the last command
+  }
+}
+
 HalResult SimBackend::read(RawInputs& in) noexcept {
+  blockIfDue(SimFault::Kind::kStall);
   for (int i = 0; i < kJoints; ++i) {
     if (faultActive(SimFault::Kind::kReadError, i)) return HalResult::failure(5, "sim: injected counter read error");
   }
@@ -108,6 +135,7 @@ HalResult SimBackend::write(const Vec2& volts) noexcept {
   for (int i = 0; i < kJoints; ++i) {
     if (faultActive(SimFault::Kind::kWriteError, i)) return HalResult::failure(5, "sim: injected AO write error");
   }
+  blockIfDue(SimFault::Kind::kOverrun);
   last_volts_ = volts;
   advance(volts);
   return HalResult::success();

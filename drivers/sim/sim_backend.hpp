@@ -24,12 +24,20 @@ struct AdcSettings {
 };
 
 // Fault injection for tests (SPEC 12): each fault starts at time_s on one joint.
+//   kStall    the first read at or after time_s blocks for duration_s (a DAQ that hangs);
+//   kOverrun  the first write at or after time_s comes duration_s late (a computation
+//             overrun). Either way the arm moves on under the command last written (the DAC
+//             holds it) for that long: on the virtual clock the simulated time advances by
+//             duration_s, on the real-time clock the call also really blocks that long, so
+//             the same deadline supervision sees it on both. The simulated arm moves in
+//             whole control periods: duration_s is rounded to the nearest.
 struct SimFault {
-  enum class Kind { kEncoderSpike, kEncoderStuck, kNanCurrent, kReadError, kWriteError, kFtsError };
+  enum class Kind { kEncoderSpike, kEncoderStuck, kNanCurrent, kReadError, kWriteError, kFtsError, kStall, kOverrun };
   Kind kind = Kind::kEncoderSpike;
   double time_s = 0.0;
   int joint = 0;
   std::int64_t spike_counts = 100000;  // kEncoderSpike: added to the first read of one cycle
+  double duration_s = 0.0;             // kStall, kOverrun
 };
 constexpr int kMaxSimFaults = 8;
 
@@ -89,6 +97,8 @@ class SimBackend final : public Hal {
   std::uint32_t counterValue(int joint) const noexcept;
   bool faultActive(SimFault::Kind kind, int joint) const noexcept;
   void advance(const Vec2& volts) noexcept;
+  // kStall / kOverrun: holds the last command for the fault's duration, once.
+  void blockIfDue(SimFault::Kind kind) noexcept;
 
   SimSettings settings_;
   Plant plant_;
@@ -102,6 +112,7 @@ class SimBackend final : public Hal {
   Vec2 last_volts_ = Vec2::Zero();
   Vec2 applied_torque_ = Vec2::Zero();
   bool spike_done_[kMaxSimFaults] = {};
+  bool block_done_[kMaxSimFaults] = {};
   std::uint32_t stuck_value_[kJoints] = {0, 0};
   bool stuck_[kJoints] = {false, false};
 };

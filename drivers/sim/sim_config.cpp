@@ -88,16 +88,20 @@ SimSettings readSimSettings(const YamlSection& s, const Config& config) {
     SimFault& fault = out.faults[f];
     const std::string type =
         faults[f].choice("type", "encoder_spike",
-                         {"encoder_spike", "encoder_stuck", "nan_current", "read_error", "write_error", "fts_error"});
+                         {"encoder_spike", "encoder_stuck", "nan_current", "read_error", "write_error", "fts_error",
+                          "stall", "overrun"});
     fault.kind = type == "encoder_stuck" ? SimFault::Kind::kEncoderStuck
                : type == "nan_current"   ? SimFault::Kind::kNanCurrent
                : type == "read_error"    ? SimFault::Kind::kReadError
                : type == "write_error"   ? SimFault::Kind::kWriteError
                : type == "fts_error"     ? SimFault::Kind::kFtsError
+               : type == "stall"         ? SimFault::Kind::kStall
+               : type == "overrun"       ? SimFault::Kind::kOverrun
                                          : SimFault::Kind::kEncoderSpike;
     fault.time_s = faults[f].requiredNumber("time_s", Range::nonNegative());
     fault.joint = faults[f].integer("joint", 1, Range::between(1, kJoints)) - 1;
     fault.spike_counts = faults[f].integer("spike_counts", 100000, Range::between(-8000000, 8000000));
+    if (type == "stall" || type == "overrun") fault.duration_s = faults[f].requiredNumber("duration_s", Range::between(0.0, 10.0));
     faults[f].finish();
   }
 

@@ -62,6 +62,12 @@ bool ControlCycle::configure(std::string* error) {
     *error = "compliance: admittance settings rejected";
     return false;
   }
+  DeadlineLimits limits;
+  limits.tolerance_s = config_.realtime.deadline_tolerance_us * 1e-6;
+  limits.hard_limit_s = config_.realtime.hard_limit_us * 1e-6;
+  limits.max_consecutive_misses = static_cast<std::uint64_t>(config_.realtime.max_consecutive_misses);
+  sample_deadlines_.configure(limits);
+  recorder_.configure(static_cast<std::size_t>(std::ceil(kFlightRecorderS * rate)));
   return true;
 }
 
@@ -75,6 +81,9 @@ void ControlCycle::start() noexcept {
   estimator_.reset(config_.arm.home_position_rad);
   trajectory_.start(0.0, config_.arm.home_position_rad);
   stats_ = CycleStats{};
+  sample_deadlines_.reset();
+  recorder_.clear();
+  steps_ = 0;
   for (int i = 0; i < kJoints; ++i) {
     saturated_cycles_[i] = 0;
     stats_.train_dq_d_min[i] = std::numeric_limits<double>::infinity();
@@ -86,6 +95,7 @@ void ControlCycle::start() noexcept {
 CycleStatus ControlCycle::fault(std::uint32_t flag, int joint, const char* what, int err,
                                 CycleStatus status) noexcept {
   stats_.faults |= flag;
+  if (flight_) flight_->fault_flags |= flag;
   stats_.fault_joint = joint;
   stats_.fault_what = what;
   stats_.fault_errno = err;
@@ -95,7 +105,7 @@ CycleStatus ControlCycle::fault(std::uint32_t flag, int joint, const char* what,
 
 void ControlCycle::safeStop() noexcept { hal_.writeZero(); }
 
-bool ControlCycle::readJoints(const RawInputs& in, Vec2* q, Vec2* dt) noexcept {
+CycleStatus ControlCycle::readJoints(const RawInputs& in, Vec2* q, Vec2* dt) noexcept {
   if (first_sample_) {
     // The first reading defines counter zero at arm.home_position_rad.
     for (int i = 0; i < kJoints; ++i) unwrap_[i].reset(in.counter[i]);
@@ -104,14 +114,34 @@ bool ControlCycle::readJoints(const RawInputs& in, Vec2* q, Vec2* dt) noexcept {
     *q = config_.arm.home_position_rad;
     dt->setConstant(1.0 / config_.run.rate_hz);
     first_sample_ = false;
-    return true;
+    return CycleStatus::kRunning;
   }
   for (int i = 0; i < kJoints; ++i) {
     (*dt)[i] = in.sample_time_s[i] - last_sample_time_[i];  // each joint's own dt
+    if (flight_) flight_->dt_s[i] = (*dt)[i];
     if (!((*dt)[i] > 0.0)) {
-      fault(kFaultClock, i, "sample time did not advance", 0, CycleStatus::kHardwareFault);
-      return false;
+      return fault(kFaultClock, i, "sample time did not advance", 0, CycleStatus::kHardwareFault);
     }
+  }
+  // A sample interval beyond one period is lateness on the sample clock (a stalled read or
+  // an overrun, in virtual time as on the rig): under the deadline policy, and never
+  // integrated as one long step -- a stop zeroes the outputs before anything uses it.
+  const double period_s = 1.0 / config_.run.rate_hz;
+  const double lateness_s = dt->maxCoeff() - period_s;
+  const double max_dt_s = dt->maxCoeff();
+  const std::uint64_t skipped =  // sample instants with no sample between the two
+      max_dt_s > 1.5 * period_s ? static_cast<std::uint64_t>(std::llround(max_dt_s / period_s)) - 1 : 0;
+  const DeadlineVerdict verdict = sample_deadlines_.check(lateness_s, skipped);
+  if (verdict == DeadlineVerdict::kStopHardLimit) {
+    return fault(kFaultDeadline, -1,
+                 "sample interval beyond one period plus realtime.hard_limit_us (stalled read or overrun)", 0,
+                 CycleStatus::kSafetyStop);
+  }
+  if (verdict == DeadlineVerdict::kStopConsecutive) {
+    return fault(kFaultDeadline, -1, "late samples in a row reached realtime.max_consecutive_misses", 0,
+                 CycleStatus::kSafetyStop);
+  }
+  for (int i = 0; i < kJoints; ++i) {
     const DriveConstants& drive = config_.arm.drive[i];
     // Glitch rejection (SPEC 5): an implausible acceleration makes us read the counter again.
     std::uint32_t raw = in.counter[i];
@@ -130,22 +160,58 @@ bool ControlCycle::readJoints(const RawInputs& in, Vec2* q, Vec2* dt) noexcept {
       ++stats_.encoder_rereads;
       const HalResult r = hal_.rereadCounter(i, raw);
       if (!r.ok) {
-        fault(kFaultHalRead, i, r.what, r.error_number, CycleStatus::kHardwareFault);
-        return false;
+        return fault(kFaultHalRead, i, r.what, r.error_number, CycleStatus::kHardwareFault);
       }
     }
   }
   last_sample_time_ = in.sample_time_s;
-  return true;
+  return CycleStatus::kRunning;
 }
 
 CycleStatus ControlCycle::step() noexcept {
+  FlightRecord& rec = recorder_.beginCycle();
+  rec = FlightRecord{};
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  rec.cycle = steps_++;
+  rec.t_s = rec.wakeup_latency_us = rec.compute_us = nan;
+  for (int i = 0; i < kJoints; ++i) {
+    rec.sample_time_s[i] = rec.dt_s[i] = rec.monitor_v[i] = rec.q[i] = rec.dq[i] = rec.q_d[i] = rec.dq_d[i] = nan;
+    rec.e[i] = rec.tau_cmd_nm[i] = rec.command_v[i] = rec.tau_measured_nm[i] = nan;
+  }
+  for (int k = 0; k < 3; ++k) rec.f_main_n[k] = rec.f_shadow_n[k] = nan;
+  rec.phase = -1;
+  flight_ = &rec;
+  const CycleStatus status = stepOnce();
+  flight_ = nullptr;
+  return status;
+}
+
+void ControlCycle::noteTiming(double wakeup_latency_us, double compute_us, bool deadline_stop) noexcept {
+  if (recorder_.total() == 0) return;
+  FlightRecord& rec = recorder_.latest();
+  rec.wakeup_latency_us = wakeup_latency_us;
+  rec.compute_us = compute_us;
+  if (deadline_stop) {
+    rec.fault_flags |= kFaultDeadline;
+    stats_.faults |= kFaultDeadline;
+  }
+}
+
+CycleStatus ControlCycle::stepOnce() noexcept {
+  FlightRecord& rec = *flight_;
   RawInputs in;
   const HalResult r = hal_.read(in);
   if (!r.ok) return fault(kFaultHalRead, -1, r.what, r.error_number, CycleStatus::kHardwareFault);
+  for (int i = 0; i < kJoints; ++i) {
+    rec.counter_raw[i] = in.counter[i];
+    rec.monitor_v[i] = in.monitor_volts[i];
+    rec.sample_time_s[i] = in.sample_time_s[i];
+  }
+  rec.t_s = first_sample_ ? 0.0 : in.sample_time_s[0] - start_time_s_;
 
   Vec2 q, dt;
-  if (!readJoints(in, &q, &dt)) return CycleStatus::kHardwareFault;
+  const CycleStatus joints = readJoints(in, &q, &dt);
+  if (joints != CycleStatus::kRunning) return joints;
   Vec2 tau_meas;
   for (int i = 0; i < kJoints; ++i) {
     if (!std::isfinite(in.monitor_volts[i])) {
@@ -155,6 +221,12 @@ CycleStatus ControlCycle::step() noexcept {
   }
   estimator_.update(q, dt);
   t_s_ = in.sample_time_s[0] - start_time_s_;
+  for (int i = 0; i < kJoints; ++i) {
+    rec.dt_s[i] = dt[i];
+    rec.q[i] = estimator_.q()[i];
+    rec.dq[i] = estimator_.dq()[i];
+    rec.tau_measured_nm[i] = tau_meas[i];
+  }
   for (int i = 0; i < kJoints; ++i) {
     if (std::abs(q[i]) >= config_.arm.soft_limit_rad[i]) {
       return fault(kFaultSoftLimit, i, "joint reached its soft limit", 0, CycleStatus::kSafetyStop);
@@ -220,6 +292,19 @@ CycleStatus ControlCycle::step() noexcept {
   state.dq = estimator_.dq();
   state.dt_s = dt;
   const ControlOutput out = controller_.update(state, desired, mode, adapting);
+  rec.phase = phase_;
+  rec.adapting = adapting ? 1 : 0;
+  rec.test_mode = mode == ControlMode::kTest ? 1 : 0;
+  for (int i = 0; i < kJoints; ++i) {
+    rec.q_d[i] = desired.q[i];
+    rec.dq_d[i] = desired.dq[i];
+    rec.e[i] = out.e[i];
+    rec.tau_cmd_nm[i] = out.torque_nm[i];
+  }
+  for (int k = 0; k < 3; ++k) {
+    rec.f_main_n[k] = f_main_[k];
+    rec.f_shadow_n[k] = f_shadow_[k];
+  }
   last_nominal_ = traj.desired;
   last_adapting_ = adapting;
   last_test_mode_ = mode == ControlMode::kTest;
@@ -244,8 +329,12 @@ CycleStatus ControlCycle::step() noexcept {
                    0, CycleStatus::kSafetyStop);
     }
   }
+  rec.command_v[0] = volts[0];
+  rec.command_v[1] = volts[1];
+  rec.clamped = clamped ? 1 : 0;
   const HalResult w = hal_.write(volts);
   if (!w.ok) return fault(kFaultHalWrite, -1, w.what, w.error_number, CycleStatus::kHardwareFault);
+  rec.output_written = 1;
 
   // Statistics and logging.
   ++stats_.cycles;

@@ -179,10 +179,16 @@ void RealtimeLoop::run() noexcept {
   const std::uint64_t warmup_cycles = 1000;
   const std::uint64_t status_every =
       std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(0.1e9 / period_ns_)));  // 10 Hz
-  std::uint64_t consecutive = 0;
+  DeadlineLimits limits;
+  limits.tolerance_s = settings_.deadline_tolerance_us * 1e-6;
+  limits.hard_limit_s = settings_.hard_limit_us * 1e-6;
+  limits.max_consecutive_misses = static_cast<std::uint64_t>(settings_.max_consecutive_misses);
+  deadlines_.configure(limits);
   long faults_at_warmup = -1;
   timespec next;
   clock_gettime(CLOCK_MONOTONIC, &next);
+  timespec previous_done{};
+  bool have_previous = false;
   CycleStatus status = CycleStatus::kRunning;
   while (!stop_.load(std::memory_order_relaxed)) {
     addNs(&next, period_ns);
@@ -199,18 +205,34 @@ void RealtimeLoop::run() noexcept {
     timespec done;
     clock_gettime(CLOCK_MONOTONIC, &done);
     const double compute_us = diffNs(done, woke) / 1000.0;
+    // End to end: the worst of the wake-up, the output against release + period, and the
+    // interval since the previous output beyond one period.
+    const double output_late_us = diffNs(done, next) / 1000.0 - period_us;
+    const double gap_late_us = have_previous ? diffNs(done, previous_done) / 1000.0 - period_us : 0.0;
+    const double lateness_us = std::max(latency_us, std::max(output_late_us, gap_late_us));
+    previous_done = done;
+    have_previous = true;
+    // After an overrun, re-phase instead of running missed cycles back to back; the
+    // releases jumped over are missed deadlines.
+    std::uint64_t skipped = 0;
+    const double since_release_ns = diffNs(done, next);
+    if (since_release_ns > period_ns_) {
+      skipped = static_cast<std::uint64_t>(since_release_ns / period_ns_);
+      next = done;
+    }
+    const DeadlineVerdict verdict = deadlines_.check(lateness_us * 1e-6, skipped);
+
     ++result_.cycles;
     wakeup_us_.add(latency_us);
     compute_us_.add(compute_us);
     if (latency_us > result_.worst_latency_us) result_.worst_latency_us = latency_us;
     if (latency_us + compute_us > period_us) ++result_.overruns;
-    if (latency_us > settings_.deadline_tolerance_us) {
-      ++result_.deadline_misses;
-      ++consecutive;
-      if (consecutive > result_.max_consecutive_misses) result_.max_consecutive_misses = consecutive;
-    } else {
-      consecutive = 0;
-    }
+    result_.deadline_misses = deadlines_.misses();
+    result_.max_consecutive_misses = deadlines_.maxConsecutive();
+    result_.worst_lateness_us = deadlines_.worstLatenessS() * 1e6;
+    const bool deadline_stop = status == CycleStatus::kRunning && (verdict == DeadlineVerdict::kStopHardLimit ||
+                                                                   verdict == DeadlineVerdict::kStopConsecutive);
+    cycle_.noteTiming(latency_us, compute_us, deadline_stop);
     if (result_.cycles == warmup_cycles) {
       faults_at_warmup = minorFaultsThisThread();
       if (hook_) hook_(1);
@@ -224,16 +246,23 @@ void RealtimeLoop::run() noexcept {
       s.last_compute_us = compute_us;
       status_.tryPush(s);
     }
-    if (status != CycleStatus::kRunning) break;
-    if (consecutive >= static_cast<std::uint64_t>(settings_.max_consecutive_misses) ||
-        latency_us > settings_.hard_limit_us) {
+    if (status != CycleStatus::kRunning) {
+      // The cycle's own check on the sample clock (a stalled read) is a deadline stop too.
+      if ((cycle_.stats().faults & kFaultDeadline) != 0) {
+        result_.deadline_stop = true;
+        result_.deadline_what = "sample interval beyond one period plus realtime.hard_limit_us";
+      }
+      break;
+    }
+    if (deadline_stop) {
       cycle_.safeStop();
       result_.deadline_stop = true;
+      result_.deadline_what = verdict == DeadlineVerdict::kStopHardLimit
+                                  ? "a cycle later than realtime.hard_limit_us (wake-up, output or interval)"
+                                  : "deadline misses in a row reached realtime.max_consecutive_misses";
       status = CycleStatus::kSafetyStop;
       break;
     }
-    // After an overrun, re-phase instead of running missed cycles back to back.
-    if (diffNs(done, next) > period_ns_) next = done;
   }
   cycle_.safeStop();  // zero outputs within one cycle of the stop
   if (status == CycleStatus::kRunning) result_.stop_requested = true;

@@ -1,6 +1,8 @@
 // The control cycle against the simulated arm with injected faults: every fault ends in a
 // defined stop with the outputs at zero volts.
 #include <gtest/gtest.h>
+#include <cmath>
+#include <sstream>
 
 #include "armd/runtime/control_cycle.hpp"
 #include "../support/test_util.hpp"
@@ -146,6 +148,121 @@ TEST(OperatorCommands, RetrainThatWouldCrossASoftLimitIsRefusedAndCommandsWaitFo
   EXPECT_TRUE(rig.cycle->retrainFits(Vec2(-1.1, -M_PI)));
   rig.runUntil(8.0, &status);
   EXPECT_EQ(status, CycleStatus::kRunning);
+}
+
+}  // namespace
+}  // namespace armd
+
+namespace armd {
+namespace {
+
+TEST(DeadlinePolicy, MissesCountInARowAndTheHardLimitStopsAtOnce) {
+  DeadlinePolicy policy;
+  policy.configure({50e-6, 1e-3, 3});
+  EXPECT_EQ(policy.check(49e-6), DeadlineVerdict::kOnTime);
+  EXPECT_EQ(policy.check(51e-6), DeadlineVerdict::kMiss);
+  EXPECT_EQ(policy.check(60e-6), DeadlineVerdict::kMiss);
+  EXPECT_EQ(policy.check(10e-6), DeadlineVerdict::kOnTime);  // an on-time cycle ends the run of misses
+  EXPECT_EQ(policy.consecutive(), 0u);
+  EXPECT_EQ(policy.check(51e-6), DeadlineVerdict::kMiss);
+  EXPECT_EQ(policy.check(51e-6), DeadlineVerdict::kMiss);
+  EXPECT_EQ(policy.check(51e-6), DeadlineVerdict::kStopConsecutive);  // the third in a row
+  EXPECT_EQ(policy.misses(), 5u);
+  EXPECT_EQ(policy.maxConsecutive(), 3u);
+
+  policy.reset();
+  EXPECT_EQ(policy.check(0.9e-3), DeadlineVerdict::kMiss);
+  policy.reset();
+  EXPECT_EQ(policy.check(1.001e-3), DeadlineVerdict::kStopHardLimit);  // one cycle is enough
+  EXPECT_NEAR(policy.worstLatenessS(), 1.001e-3, 1e-12);
+
+  // Releases jumped over after an overrun are misses: 2 skipped + the late cycle = 3 in a row.
+  policy.reset();
+  EXPECT_EQ(policy.check(0.4e-3, 2), DeadlineVerdict::kStopConsecutive);
+  EXPECT_EQ(policy.misses(), 3u);
+}
+
+// A stall in the HAL read on the virtual clock: the simulated time moves on by the stall,
+// and the cycle that sees the long sample interval stops before anything uses it.
+TEST(DeadlineSupervision, StallInTheReadIsADeadlineStopOnTheStalledCycleInVirtualTime) {
+  Rig rig("{type: stall, time_s: 3, duration_s: 0.03}");
+  const double period = 1.0 / 3000;
+  EXPECT_EQ(rig.run(), CycleStatus::kSafetyStop);
+  EXPECT_TRUE(rig.cycle->stats().faults & kFaultDeadline);
+  EXPECT_NEAR(rig.hal->timeS(), 3.03, 1.5 * period);          // stopped in the stalled cycle
+  EXPECT_EQ(rig.hal->lastCommandVolts(), Vec2::Zero());
+  const FlightRecorder& ring = rig.cycle->flightRecorder();
+  const FlightRecord& last = ring.at(ring.size() - 1);
+  EXPECT_EQ(last.output_written, 0);                           // nothing computed from the 30 ms step
+  EXPECT_NEAR(last.dt_s[0], 0.03 + period, 1e-9);
+  EXPECT_TRUE(last.fault_flags & kFaultDeadline);
+  const FlightRecord& before = ring.at(ring.size() - 2);
+  EXPECT_EQ(before.output_written, 1);
+  EXPECT_NEAR(before.dt_s[0], period, 1e-9);
+  EXPECT_EQ(before.fault_flags, 0u);
+}
+
+TEST(DeadlineSupervision, ComputeOverrunStopsAtTheNextSampleAndAShortStallIsOnlyAMiss) {
+  {
+    Rig rig("{type: overrun, time_s: 3, duration_s: 0.03}");
+    EXPECT_EQ(rig.run(), CycleStatus::kSafetyStop);
+    EXPECT_TRUE(rig.cycle->stats().faults & kFaultDeadline);
+    EXPECT_NEAR(rig.hal->timeS(), 3.03, 2.5 / 3000);
+    EXPECT_EQ(rig.hal->lastCommandVolts(), Vec2::Zero());
+  }
+  {
+    // 0.5 ms, which the virtual clock rounds to two periods (0.67 ms): beyond the 50 us
+    // tolerance, within the 1 ms hard limit of the defaults. The late cycle and the two
+    // sample instants it jumped over are three misses, and the run goes on.
+    Rig rig("{type: stall, time_s: 3, duration_s: 0.0005}");
+    CycleStatus status = CycleStatus::kRunning;
+    rig.runUntil(4.0, &status);
+    EXPECT_EQ(status, CycleStatus::kRunning);
+    EXPECT_EQ(rig.cycle->sampleDeadlines().misses(), 3u);
+    EXPECT_EQ(rig.cycle->sampleDeadlines().maxConsecutive(), 3u);
+    EXPECT_NEAR(rig.cycle->sampleDeadlines().worstLatenessS(), 2.0 / 3000, 1e-9);
+  }
+}
+
+TEST(FlightRecorder, KeepsTheLastTwoSecondsInOrderAndWritesThemAsCsv) {
+  Rig rig("{type: nan_current, time_s: 5, joint: 2}");
+  EXPECT_EQ(rig.run(), CycleStatus::kSafetyStop);
+  const FlightRecorder& ring = rig.cycle->flightRecorder();
+  ASSERT_EQ(ring.capacity(), 6000u);  // kFlightRecorderS = 2 s at 3 kHz
+  ASSERT_EQ(ring.size(), ring.capacity());
+  EXPECT_EQ(ring.total(), 15001u);    // every step() since start, the faulting one included
+  for (std::size_t i = 1; i < ring.size(); ++i) {
+    ASSERT_EQ(ring.at(i).cycle, ring.at(i - 1).cycle + 1);
+    ASSERT_NEAR(ring.at(i).t_s - ring.at(i - 1).t_s, 1.0 / 3000, 1e-9);
+  }
+  EXPECT_NEAR(ring.at(0).t_s, 5.0 - 5999.0 / 3000, 1e-6);
+  const FlightRecord& last = ring.at(ring.size() - 1);
+  EXPECT_TRUE(std::isnan(last.monitor_v[1]));
+  EXPECT_TRUE(last.fault_flags & kFaultNonFinite);
+  EXPECT_EQ(last.output_written, 0);
+  EXPECT_EQ(ring.at(ring.size() - 2).output_written, 1);
+  EXPECT_EQ(ring.at(ring.size() - 2).adapting, 1);
+
+  test::TempDir dir;
+  ASSERT_EQ(writeFlightRecorderCsv(dir / "fault_ring.csv", ring), "");
+  const std::string csv = test::readFile(dir / "fault_ring.csv");
+  std::istringstream lines(csv);
+  std::string header, row, last_row;
+  std::getline(lines, header);
+  EXPECT_EQ(header.rfind("cycle,t_s,", 0), 0u);
+  int rows = 0, header_columns = 1;
+  for (char c : header) header_columns += c == ',';
+  while (std::getline(lines, row)) {
+    ++rows;
+    int columns = 1;
+    for (char c : row) columns += c == ',';
+    ASSERT_EQ(columns, header_columns) << row;
+    last_row = row;
+  }
+  EXPECT_EQ(rows, 6000);
+  EXPECT_EQ(last_row.rfind("15000,", 0), 0u) << last_row;
+  EXPECT_NE(last_row.find(",nan,"), std::string::npos);
+  EXPECT_EQ(last_row.substr(last_row.rfind(',') + 1), std::to_string(kFaultNonFinite));
 }
 
 }  // namespace

@@ -31,7 +31,9 @@ TEST(ControlCycle, StepAllocatesNothing) {
              {"trajectory.phases.1.duration_s=100", "run.control_log_rate_hz=3000", "run.params_log_period_s=0.5",
               "estimator.threshold.enabled=true", "estimator.low_velocity_average.enabled=true",
               "estimator.force_deadband_n=2", "sim.external_force.pushes.0.start_s=110",
-              "compliance.enabled=true", "compliance.source=estimate"},
+              "compliance.enabled=true", "compliance.source=estimate",
+              // a late sample within the hard limit: the deadline bookkeeping's miss path
+              "sim.faults=[{type: stall, time_s: 50, duration_s: 0.0005}]"},
              &loaded);
   sim::SimBackend hal(sim::readSimSettings(simSection(loaded), loaded.config));
   SpscQueue<ControlRecord> control_queue(1 << 12);
@@ -74,6 +76,44 @@ TEST(ControlCycle, StepAllocatesNothing) {
   EXPECT_GT(estimates, 30000u);                 // the scoring stream ran through the test phase
   EXPECT_GT(max_force, 5.0);                   // and the estimators saw the push
   EXPECT_GT(compliance_rows, 1000u);           // the admittance loop was engaged
+  EXPECT_EQ(cycle.sampleDeadlines().misses(), 3u);  // the stall was seen
+  // The flight recorder was written every cycle and wrapped many times.
+  EXPECT_EQ(cycle.flightRecorder().total(), steps);
+  EXPECT_GT(cycle.flightRecorder().total(), 50 * cycle.flightRecorder().capacity());
+}
+
+// The stop paths allocate nothing either: a deadline stop (stalled read) and a safety stop.
+TEST(ControlCycle, DeadlineAndSafetyStopsAllocateNothing) {
+  for (const char* fault : {"{type: stall, time_s: 2, duration_s: 0.03}", "{type: nan_current, time_s: 2, joint: 1}"}) {
+    LoadedConfig loaded;
+    loadConfig(std::string(ARMD_SOURCE_DIR) + "/config/sim_train.yaml", {std::string("sim.faults=[") + fault + "]"},
+               &loaded);
+    sim::SimBackend hal(sim::readSimSettings(simSection(loaded), loaded.config));
+    SpscQueue<ControlRecord> control_queue(1 << 12);
+    SpscQueue<ParamsRecord> params_queue(16);
+    ControlCycle cycle(loaded.config, hal, control_queue, params_queue);
+    std::string error;
+    ASSERT_TRUE(cycle.configure(&error)) << error;
+    cycle.start();
+    const std::uint64_t before = test::allocationCount();
+    CycleStatus status = CycleStatus::kRunning;
+    while (status == CycleStatus::kRunning) {
+      {
+        test::CountingScope scope;
+        status = cycle.step();
+        cycle.noteTiming(1.0, 1.0, false);
+      }
+      ControlRecord r;
+      while (control_queue.tryPop(r)) {
+      }
+      ParamsRecord p;
+      while (params_queue.tryPop(p)) {
+      }
+    }
+    EXPECT_EQ(status, CycleStatus::kSafetyStop) << fault;
+    EXPECT_NE(cycle.stats().faults, 0u) << fault;
+    EXPECT_EQ(test::allocationCount() - before, 0u) << fault;
+  }
 }
 
 }  // namespace

@@ -83,13 +83,92 @@ TEST(RealtimeLoop, TenThousandCyclesWithoutAllocationOrPageFaults) {
   EXPECT_GT(rows, 3000u);
   EXPECT_TRUE(commanded);
   EXPECT_EQ(g_allocations.load(), 0u) << "heap allocations on the control thread after warm-up";
-  if (lock.empty()) {
-    EXPECT_EQ(result.minor_faults_after_warmup, 0) << "minor page faults on the control thread after warm-up";
-  } else {
-    std::printf("memory not locked (%s): page-fault check skipped\n", lock.c_str());
-  }
   EXPECT_EQ(control_queue.dropped(), 0u);
   EXPECT_EQ(loop.wakeupLatencyUs().count(), result.cycles);
+  EXPECT_GT(cycle.flightRecorder().total(), cycle.flightRecorder().capacity());  // the ring wrapped
+  // Page faults only mean something with the memory locked; without the privilege the
+  // test says so instead of passing.
+  if (!lock.empty()) GTEST_SKIP() << "memory not locked (" << lock << "): the page-fault check needs mlockall";
+  EXPECT_EQ(result.minor_faults_after_warmup, 0) << "minor page faults on the control thread after warm-up";
+}
+
+// The deadline policy on, as shipped in config/sim_realtime.yaml except a 20 ms hard limit,
+// with a 30 ms stall in the HAL read (or a 30 ms compute overrun) at t = 1 s: a deadline
+// stop on that very cycle, the outputs at zero, the stall in the flight recorder.
+struct StallRun {
+  RealtimeResult result;
+  double sim_time_s = 0.0;
+  Vec2 last_volts = Vec2::Ones();
+  FlightRecord last{}, before_last{};
+  std::uint32_t faults = 0;
+};
+
+StallRun runWithFault(const std::string& fault) {
+  LoadedConfig loaded;
+  loadConfig(std::string(ARMD_SOURCE_DIR) + "/config/sim_realtime.yaml",
+             {"realtime.socket=''", "realtime.hard_limit_us=20000", "run.max_duration_s=3",
+              "sim.faults=[" + fault + "]"},
+             &loaded);
+  sim::SimBackend hal(sim::readSimSettings(simSection(loaded), loaded.config));
+  SpscQueue<ControlRecord> control_queue(1 << 14);
+  SpscQueue<ParamsRecord> params_queue(64);
+  SpscQueue<OperatorCommand> commands(16);
+  SpscQueue<StatusRecord> status(256);
+  ControlCycle cycle(loaded.config, hal, control_queue, params_queue);
+  std::string error;
+  EXPECT_TRUE(cycle.configure(&error)) << error;
+  cycle.start();
+  RealtimeLoop loop(loaded.config.realtime, loaded.config.run.rate_hz, cycle, commands, status);
+  std::vector<std::string> warnings;
+  EXPECT_TRUE(loop.start(&error, &warnings)) << error;
+  while (!loop.finished()) {
+    ControlRecord r;
+    while (control_queue.tryPop(r)) {
+    }
+    ParamsRecord p;
+    while (params_queue.tryPop(p)) {
+    }
+    StatusRecord s;
+    while (status.tryPop(s)) {
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  loop.join();
+  StallRun run;
+  run.result = loop.result();
+  run.sim_time_s = hal.timeS();
+  run.last_volts = hal.lastCommandVolts();
+  const FlightRecorder& ring = cycle.flightRecorder();
+  run.last = ring.at(ring.size() - 1);
+  run.before_last = ring.at(ring.size() - 2);
+  run.faults = cycle.stats().faults;
+  return run;
+}
+
+TEST(RealtimeLoop, PolicyOnAStallInTheReadIsADeadlineStopOnThatCycle) {
+  const StallRun run = runWithFault("{type: stall, time_s: 1, duration_s: 0.03}");
+  EXPECT_TRUE(run.result.deadline_stop);
+  EXPECT_EQ(run.result.status, CycleStatus::kSafetyStop);
+  EXPECT_TRUE(run.faults & kFaultDeadline);
+  EXPECT_NEAR(run.sim_time_s, 1.03, 1.5 / 3000);  // not one cycle after the stall
+  EXPECT_EQ(run.last_volts, Vec2::Zero());
+  EXPECT_EQ(run.last.output_written, 0);
+  EXPECT_NEAR(run.last.dt_s[0], 0.03 + 1.0 / 3000, 1e-9);
+  EXPECT_GT(run.last.compute_us, 29000.0);        // the real-time thread really was blocked
+  EXPECT_GE(run.result.worst_lateness_us, 29000.0);
+}
+
+TEST(RealtimeLoop, PolicyOnAComputeOverrunIsStoppedByTheLoopRightAfterIt) {
+  const StallRun run = runWithFault("{type: overrun, time_s: 1, duration_s: 0.03}");
+  EXPECT_TRUE(run.result.deadline_stop);
+  EXPECT_EQ(run.result.status, CycleStatus::kSafetyStop);
+  EXPECT_NEAR(run.sim_time_s, 1.0 + 0.03 + 1.0 / 3000, 1.5 / 3000);
+  EXPECT_EQ(run.last_volts, Vec2::Zero());
+  EXPECT_EQ(run.last.output_written, 1);           // its output went out 30 ms late ...
+  EXPECT_GT(run.last.compute_us, 29000.0);
+  EXPECT_TRUE(run.last.fault_flags & kFaultDeadline);  // ... and the loop stopped right after it
+  EXPECT_EQ(run.before_last.fault_flags, 0u);
+  EXPECT_NE(std::string(run.result.deadline_what).find("hard_limit_us"), std::string::npos);
 }
 
 }  // namespace

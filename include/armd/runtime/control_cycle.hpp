@@ -13,6 +13,8 @@
 #include "armd/core/joint_state_estimator.hpp"
 #include "armd/core/trajectory.hpp"
 #include "armd/runtime/config.hpp"
+#include "armd/runtime/deadline_policy.hpp"
+#include "armd/runtime/flight_recorder.hpp"
 #include "armd/runtime/hal.hpp"
 #include "armd/runtime/records.hpp"
 #include "armd/runtime/spsc_queue.hpp"
@@ -32,7 +34,8 @@ enum FaultFlag : std::uint32_t {
   kFaultClock = 1u << 5,
   kFaultSaturation = 1u << 6,      // output held at its limit for safety.max_saturated_s
   kFaultEstimate = 1u << 7,        // force estimate not finite
-  kFaultSensor = 1u << 8,          // force/torque sensor gave no (finite) reading           // non-increasing sample time
+  kFaultSensor = 1u << 8,          // force/torque sensor gave no (finite) reading
+  kFaultDeadline = 1u << 9,        // deadline policy: a late sample or output (stall, overrun)
 };
 
 // Running statistics of the cycle (read by the runner between cycles).
@@ -53,6 +56,9 @@ struct CycleStats {
   const char* fault_what = "";
   int fault_errno = 0;
 };
+
+// The flight recorder holds at least this much of the latest cycles.
+constexpr double kFlightRecorderS = 2.0;
 
 class ControlCycle {
  public:
@@ -107,8 +113,19 @@ class ControlCycle {
   // The latest force estimates [N], world frame (zero when the estimator is off).
   const Vec3& forceEstimate() const { return f_main_; }
 
+  // The last kFlightRecorderS of cycles, every cycle (fault_ring.csv); read it only while
+  // step() is not running.
+  const FlightRecorder& flightRecorder() const { return recorder_; }
+  // The real-time thread adds its timing of the last step() to the flight record, and
+  // marks a deadline stop it decided after that step().
+  void noteTiming(double wakeup_latency_us, double compute_us, bool deadline_stop) noexcept;
+  // The deadline policy on the HAL's sample clock: each sample interval beyond one period
+  // is lateness (a read that stalled); see deadline_policy.hpp.
+  const DeadlinePolicy& sampleDeadlines() const { return sample_deadlines_; }
+
  private:
-  bool readJoints(const RawInputs& in, Vec2* q, Vec2* dt) noexcept;
+  CycleStatus stepOnce() noexcept;
+  CycleStatus readJoints(const RawInputs& in, Vec2* q, Vec2* dt) noexcept;  // kRunning or the fault
   CycleStatus fault(std::uint32_t flag, int joint, const char* what, int err, CycleStatus status) noexcept;
   // Runs both estimators, their post-processing, the FTS chain and the reference.
   bool estimateForce(const RawInputs& in, const Vec2& tau_meas, const Vec2& dt, const DesiredState& desired) noexcept;
@@ -142,6 +159,10 @@ class ControlCycle {
   Vec2 last_e_ = Vec2::Zero();
   std::uint64_t saturated_cycles_[kJoints] = {0, 0};
   CycleStats stats_;
+  DeadlinePolicy sample_deadlines_;
+  FlightRecorder recorder_;
+  FlightRecord* flight_ = nullptr;  // this cycle's record, inside recorder_
+  std::uint64_t steps_ = 0;
 
   // Force estimation.
   ResidualEstimator residual_;

@@ -2,8 +2,10 @@
 // optional CPU affinity, locked memory and a pre-faulted stack, woken by absolute
 // clock_nanosleep on CLOCK_MONOTONIC every period; it runs the very ControlCycle::step()
 // that virtual time runs. Each cycle's wake-up latency and compute time go into fixed
-// histograms; a wake-up later than the tolerance is a deadline miss, and too many misses
-// in a row, or one beyond the hard limit, is a safe stop. Operator commands arrive and
+// histograms. The deadline policy (deadline_policy.hpp) judges every cycle end to end: its
+// wake-up against its release, its output against its deadline (release + period), and the
+// interval since the previous output; releases skipped after an overrun are misses too.
+// Too many misses in a row, or one cycle later than the hard limit, is a safe stop. Operator commands arrive and
 // status leaves through SPSC queues; nothing in the loop allocates, locks or logs.
 #pragma once
 
@@ -16,6 +18,7 @@
 
 #include "armd/runtime/config.hpp"
 #include "armd/runtime/control_cycle.hpp"
+#include "armd/runtime/deadline_policy.hpp"
 #include "armd/runtime/records.hpp"
 #include "armd/runtime/spsc_queue.hpp"
 #include "armd/runtime/timing_histogram.hpp"
@@ -42,7 +45,9 @@ struct RealtimeResult {
   std::uint64_t deadline_misses = 0;
   std::uint64_t max_consecutive_misses = 0;
   std::uint64_t overruns = 0;          // wake-up + compute beyond the period
-  double worst_latency_us = 0.0;
+  double worst_latency_us = 0.0;       // wake-up latency
+  double worst_lateness_us = 0.0;      // end to end (deadline_policy.hpp)
+  const char* deadline_what = "";      // why the deadline policy stopped the run
   long minor_faults_after_warmup = -1; // on the control thread, between warm-up and the end
   bool realtime_scheduling = false;    // SCHED_FIFO was granted
 };
@@ -81,6 +86,7 @@ class RealtimeLoop {
   SpscQueue<StatusRecord>& status_;
   TimingHistogram wakeup_us_{0.5, 50000.0};
   TimingHistogram compute_us_{0.05, 5000.0};
+  DeadlinePolicy deadlines_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> finished_{false};
   RealtimeResult result_;
