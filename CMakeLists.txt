@@ -64,7 +64,7 @@ target_link_libraries(armd_runtime PUBLIC armd_core yaml-cpp spdlog::spdlog Thre
 target_compile_definitions(armd_runtime PUBLIC ARMD_VERSION="${PROJECT_VERSION}")
 
 # --- drivers: HAL backends. ---------------------------------------------------
-add_library(armd_sim STATIC drivers/sim/plant.cpp drivers/sim/sim_backend.cpp drivers/sim/sim_config.cpp drivers/sim/external_force.cpp)
+add_library(armd_sim STATIC drivers/sim/plant.cpp drivers/sim/sensor_path.cpp drivers/sim/sim_backend.cpp drivers/sim/sim_config.cpp drivers/sim/external_force.cpp)
 target_include_directories(armd_sim PUBLIC drivers)
 target_link_libraries(armd_sim PUBLIC armd_runtime)
 

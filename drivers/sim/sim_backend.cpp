@@ -1,113 +1,42 @@
 #include "sim/sim_backend.hpp"
 
-#include <cmath>
-
 namespace armd::sim {
 
-double quantize(double v, const AdcSettings& adc) noexcept {
-  const double levels = std::ldexp(1.0, adc.bits);
-  const double lsb = 2.0 * adc.range_v / levels;
-  double code = std::floor((v + adc.range_v) / lsb + 0.5);
-  if (code < 0.0) code = 0.0;
-  if (code > levels - 1.0) code = levels - 1.0;
-  return code * lsb - adc.range_v;
-}
-
-SimBackend::SimBackend(const SimSettings& settings) : settings_(settings), rng_(settings.seed) {
+SimBackend::SimBackend(const SimSettings& settings)
+    : settings_(settings), sensors_(settings, settings.plant.initial_q_rad) {
   plant_.configure(settings.plant);
   force_script_.setPushes(settings.pushes);
   force_script_.setProfile(settings.force_profile);
   f_ext_ = force_script_.at(0.0);
 }
 
-std::uint32_t SimBackend::counterValue(int i) const noexcept {
-  const double rel = (plant_.q()[i] - settings_.plant.initial_q_rad[i]) / settings_.drive[i].radPerCount();
-  const std::int64_t counts = static_cast<std::int64_t>(std::floor(rel));  // a count per edge passed
-  const std::uint64_t mask = (std::uint64_t{1} << settings_.counter_bits) - 1;
-  return static_cast<std::uint32_t>((static_cast<std::uint64_t>(counts) + settings_.initial_count[i]) & mask);
-}
-
-bool SimBackend::faultActive(SimFault::Kind kind, int joint) const noexcept {
-  for (int f = 0; f < settings_.fault_count; ++f) {
-    const SimFault& fault = settings_.faults[f];
-    if (fault.kind == kind && fault.joint == joint && time_s_ >= fault.time_s) return true;
-  }
-  return false;
-}
-
 HalResult SimBackend::read(RawInputs& in) noexcept {
-  for (int i = 0; i < kJoints; ++i) {
-    if (faultActive(SimFault::Kind::kReadError, i)) return HalResult::failure(5, "sim: injected counter read error");
-  }
-  for (int i = 0; i < kJoints; ++i) {
-    in.counter[i] = counterValue(i);
-    if (faultActive(SimFault::Kind::kEncoderStuck, i)) {
-      if (!stuck_[i]) stuck_value_[i] = in.counter[i];
-      stuck_[i] = true;
-      in.counter[i] = stuck_value_[i];
-    }
-    for (int f = 0; f < settings_.fault_count; ++f) {
-      const SimFault& fault = settings_.faults[f];
-      if (fault.kind == SimFault::Kind::kEncoderSpike && fault.joint == i && time_s_ >= fault.time_s &&
-          !spike_done_[f]) {
-        spike_done_[f] = true;  // one bad read; a re-read sees the true count
-        const std::uint64_t mask = (std::uint64_t{1} << settings_.counter_bits) - 1;
-        in.counter[i] = static_cast<std::uint32_t>((in.counter[i] + static_cast<std::uint64_t>(fault.spike_counts)) & mask);
-      }
-    }
-    in.sample_time_s[i] = time_s_;
-    const DriveConstants& d = settings_.drive[i];
-    double v = amps_[i] * (1.0 + settings_.monitor_gain_error[i]) / d.monitor_a_per_v;
-    if (settings_.monitor_noise_std_v > 0.0) v += settings_.monitor_noise_std_v * noise_(rng_);
-    in.monitor_volts[i] = quantize(v, settings_.monitor_adc);
-    if (faultActive(SimFault::Kind::kNanCurrent, i)) in.monitor_volts[i] = std::nan("");
-  }
-  in.fts_valid = settings_.fts_enabled && !faultActive(SimFault::Kind::kFtsError, 0) &&
-                 !faultActive(SimFault::Kind::kFtsError, 1);
+  Wrench ideal_fts;
   if (settings_.fts_enabled) {
     Vec3 contact;
     trueExternalForce(contact);
-    in.fts_raw = simulatedFtsReading(settings_.fts_truth, contact, plant_.q());
-    if (settings_.fts_noise_std_n > 0.0) {
-      for (int k = 0; k < 3; ++k) in.fts_raw.force_n[k] += settings_.fts_noise_std_n * noise_(rng_);
-    }
+    ideal_fts = simulatedFtsReading(settings_.fts_truth, contact, plant_.q());
   }
-  return HalResult::success();
+  return sensors_.read(in, plant_.q(), ideal_fts, time_s_);
 }
 
 HalResult SimBackend::rereadCounter(int joint, std::uint32_t& raw) noexcept {
-  raw = stuck_[joint] ? stuck_value_[joint] : counterValue(joint);
-  return HalResult::success();
+  return sensors_.rereadCounter(joint, raw, plant_.q());
 }
 
 void SimBackend::advance(const Vec2& volts) noexcept {
   const double dt = 1.0 / settings_.rate_hz;
-  Vec2 applied_volts = volts;
-  if (settings_.computation_delay_cycles > 0) {
-    applied_volts = delayed_volts_;
-    delayed_volts_ = volts;
-  }
-  for (int i = 0; i < kJoints; ++i) {
-    const double dac_v = quantize(applied_volts[i], settings_.dac);
-    const double amps_cmd = dac_v * settings_.drive[i].command_a_per_v;
-    if (settings_.current_loop_time_constant_s > 0.0) {
-      amps_[i] += (1.0 - std::exp(-dt / settings_.current_loop_time_constant_s)) * (amps_cmd - amps_[i]);
-    } else {
-      amps_[i] = amps_cmd;
-    }
-    applied_torque_[i] = amps_[i] * settings_.true_km_nm_per_a[i] * settings_.drive[i].gear;
-  }
+  const Vec2& torque = sensors_.commandToTorque(volts, dt);
   plant_.setTime(time_s_);
-  plant_.step(applied_torque_, f_ext_, dt);
+  plant_.step(torque, f_ext_, dt);
   time_s_ += dt;
   plant_.setTime(time_s_);
   f_ext_ = force_script_.at(time_s_);
 }
 
 HalResult SimBackend::write(const Vec2& volts) noexcept {
-  for (int i = 0; i < kJoints; ++i) {
-    if (faultActive(SimFault::Kind::kWriteError, i)) return HalResult::failure(5, "sim: injected AO write error");
-  }
+  const HalResult fault = sensors_.checkWrite(time_s_);
+  if (!fault.ok) return fault;
   last_volts_ = volts;
   advance(volts);
   return HalResult::success();
@@ -116,7 +45,7 @@ HalResult SimBackend::write(const Vec2& volts) noexcept {
 void SimBackend::writeZero() noexcept {
   // Only records the command: the caller's cycle has ended, the arm is not advanced.
   last_volts_.setZero();
-  delayed_volts_.setZero();
+  sensors_.clearCommand();
 }
 
 }  // namespace armd::sim
