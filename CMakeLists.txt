@@ -22,6 +22,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(Threads REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
 
 # --- core: pure, allocation-free math. Links Eigen only. ---------------------
 add_library(armd_core STATIC
@@ -75,9 +77,18 @@ if(ARMD_WITH_COMEDI AND EXISTS ${PROJECT_SOURCE_DIR}/drivers/comedi/CMakeLists.t
 endif()
 
 # --- app: the whole program behind main(), also driven by the integration tests. ---
-add_library(armd_app STATIC src/app/app.cpp)
+add_library(armd_app STATIC
+  src/app/app.cpp
+  src/app/backends.cpp
+  src/app/cli.cpp
+  src/app/log_drain.cpp
+  src/app/operator_commands.cpp
+  src/app/run_loops.cpp
+  src/app/signals.cpp
+  src/app/summary.cpp
+)
 target_include_directories(armd_app PUBLIC include drivers)
-target_link_libraries(armd_app PUBLIC armd_runtime armd_sim)
+target_link_libraries(armd_app PUBLIC armd_runtime armd_sim PRIVATE nlohmann_json::nlohmann_json CLI11::CLI11)
 if(TARGET armd_comedi_real)
   target_link_libraries(armd_app PUBLIC armd_comedi_real)
   target_compile_definitions(armd_app PRIVATE ARMD_HAVE_COMEDI)

@@ -17,13 +17,24 @@ enum ExitCode : int {
   kExitSigterm = 143,
 };
 
+// What the command line asks for.
+enum class CliCommand {
+  kRun,   // armd --config FILE [--check] ...
+  kCtl,   // armd ctl [--socket PATH] COMMAND
+  kHelp,
+  kVersion,
+};
+
 struct CliOptions {
+  CliCommand command = CliCommand::kRun;
+  // kRun
   std::string config_path;
   std::vector<std::string> overrides;  // --set dotted.key=value
   std::string log_dir;                 // --log-dir, overrides run.log_dir
   bool check_only = false;
-  bool help = false;
-  bool version = false;
+  // kCtl
+  std::string socket_path = "/tmp/armd-sim.sock";
+  std::string ctl_command;
 };
 
 // Parses argv; returns false with a message for a usage error.
@@ -31,7 +42,13 @@ bool parseCommandLine(int argc, char** argv, CliOptions* options, std::string* e
 
 std::string usageText();
 
-// Runs armd and returns its exit code. Never throws.
+// Runs `armd --config ...` and returns its exit code. Never throws.
 int runArmd(const CliOptions& options);
+
+// armd ctl: sends one command to a running daemon, prints the reply; the exit code.
+int runControlClient(const CliOptions& options);
+
+// The whole program behind main(): parse, dispatch, exit code.
+int armdMain(int argc, char** argv);
 
 }  // namespace armd

@@ -1,5 +1,6 @@
 #include "armd/runtime/learned_params.hpp"
 
+#include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include "armd/runtime/outputs.hpp"
@@ -109,9 +110,9 @@ void applyLearnedParams(const LearnedParams& p, const std::string& path, Adaptiv
     const RbfLattice& want = controller->rbf(i).lattice();
     if (want.h != p.lattice[i].h || want.k_min != p.lattice[i].k_min || want.k_max != p.lattice[i].k_max) {
       throw ConfigError(path + ": joint" + std::to_string(i + 1) + ": RBF lattice (h " +
-                        jsonNumber(p.lattice[i].h) + ", k " + std::to_string(p.lattice[i].k_min) + ".." +
+                        fmt::format("{}", p.lattice[i].h) + ", k " + std::to_string(p.lattice[i].k_min) + ".." +
                         std::to_string(p.lattice[i].k_max) + ") does not match controller.rbf (h " +
-                        jsonNumber(want.h) + ", k " + std::to_string(want.k_min) + ".." +
+                        fmt::format("{}", want.h) + ", k " + std::to_string(want.k_min) + ".." +
                         std::to_string(want.k_max) + ")");
     }
   }

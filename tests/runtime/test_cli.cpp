@@ -63,7 +63,7 @@ TEST(Cli, HelpVersionAndUsageErrors) {
   EXPECT_NE(v.output.find("armd " ARMD_VERSION), std::string::npos);
   const auto bad = runArmdBinary("--config config/sim_train.yaml --frobnicate");
   EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_NE(bad.output.find("unknown argument '--frobnicate'"), std::string::npos);
+  EXPECT_NE(bad.output.find("not expected: --frobnicate"), std::string::npos) << bad.output;
   EXPECT_EQ(runArmdBinary("").exit_code, 2);
 }
 
@@ -375,19 +375,19 @@ TEST(CliRealtime, OperatorCommandsOnARunningDaemon) {
   ASSERT_EQ(::stat(sock.c_str(), &st), 0);
   EXPECT_EQ(st.st_mode & 0777, 0660u);
   const std::string first = ctl(sock, "status");
-  EXPECT_NE(first.find("\"mode\": \"train\""), std::string::npos) << first;
+  EXPECT_NE(first.find("\"mode\":\"train\""), std::string::npos) << first;
   EXPECT_EQ(ctl(sock, "hold"), "ok hold\n");
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const std::string held = ctl(sock, "status");
-  EXPECT_NE(held.find("\"override\": true"), std::string::npos) << held;
-  EXPECT_NE(held.find("\"mode\": \"test\""), std::string::npos) << held;
+  EXPECT_NE(held.find("\"override\":true"), std::string::npos) << held;
+  EXPECT_NE(held.find("\"mode\":\"test\""), std::string::npos) << held;
   EXPECT_EQ(ctl(sock, "retrain"), "ok retrain\n");
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const std::string training = ctl(sock, "status");
-  EXPECT_NE(training.find("\"adapting\": true"), std::string::npos) << training;
+  EXPECT_NE(training.find("\"adapting\":true"), std::string::npos) << training;
   EXPECT_EQ(ctl(sock, "estimate"), "ok estimate\n");
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  EXPECT_NE(ctl(sock, "status").find("\"adapting\": false"), std::string::npos);
+  EXPECT_NE(ctl(sock, "status").find("\"adapting\":false"), std::string::npos);
   const auto bad = runArmdBinary("ctl --socket " + sock + " 'launch missiles'");
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.output.find("error: unknown command 'launch missiles'"), std::string::npos) << bad.output;

@@ -1,5 +1,5 @@
-// Files a run writes into its log directory (SPEC 13): control.csv, params.csv,
-// summary.json, effective_config.yaml and the learned parameters.
+// Files a run writes into its log directory (SPEC 13): control.csv, params.csv, and the
+// atomic writes of summary.json, effective_config.yaml and the learned parameters.
 #pragma once
 
 #include <cstdio>
@@ -38,31 +38,5 @@ class CsvFile {
 
 std::string controlCsvHeader();
 std::string paramsCsvHeader(const RbfLattice lattice[kJoints]);
-
-// Minimal JSON object builder for summary.json (keys in insertion order).
-class JsonObject {
- public:
-  JsonObject& add(const std::string& key, double value);
-  JsonObject& add(const std::string& key, const std::string& value);
-  JsonObject& add(const std::string& key, const char* value) { return add(key, std::string(value)); }
-  JsonObject& add(const std::string& key, std::int64_t value);
-  JsonObject& add(const std::string& key, int value) { return add(key, static_cast<std::int64_t>(value)); }
-  JsonObject& add(const std::string& key, std::uint64_t value) { return add(key, static_cast<std::int64_t>(value)); }
-  JsonObject& add(const std::string& key, bool value);
-  JsonObject& add(const std::string& key, const std::vector<double>& values);
-  JsonObject& add(const std::string& key, const JsonObject& object);
-  JsonObject& add(const std::string& key, const std::vector<JsonObject>& objects);
-  JsonObject& addNull(const std::string& key);
-  std::string str(int indent = 0) const;
-
- private:
-  std::vector<std::pair<std::string, std::string>> fields_;  // key, encoded value
-  std::vector<int> is_object_;  // 0 value, 1 object, 2 array of objects (index into arrays_)
-  std::vector<std::vector<JsonObject>> arrays_;
-  std::vector<JsonObject> objects_;
-};
-
-std::string jsonNumber(double v);  // null for non-finite
-std::string jsonString(const std::string& s);
 
 }  // namespace armd

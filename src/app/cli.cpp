@@ -1,0 +1,108 @@
+// The command line (SPEC 13): `armd --config FILE ...` runs, `armd ctl ...` talks to a
+// running daemon. Parsed with CLI11.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+
+#include "armd/app.hpp"
+#include "armd/runtime/command_server.hpp"
+
+namespace armd {
+
+namespace {
+
+struct Parser {
+  CLI::App app{"armd: real-time controller for the pitch-roll arm", "armd"};
+  CLI::App* ctl = nullptr;
+  bool version = false;
+
+  explicit Parser(CliOptions* o) {
+    app.set_help_flag("-h,--help", "print this help and exit");
+    app.add_flag("--version", version, "print the version and exit");
+    app.add_option("--config", o->config_path, "run the configuration in FILE (YAML, see docs/config.md)")
+        ->type_name("FILE");
+    app.add_flag("--check", o->check_only,
+                 "validate the configuration (and the learned-parameter file it loads), print the plan and the "
+                 "excitation measure, touch nothing");
+    app.add_option("--set", o->overrides,
+                   "override one configuration value (repeatable), e.g. --set run.rate_hz=1000 "
+                   "--set trajectory.phases.1.duration_s=60")
+        ->type_name("K=V")
+        ->allow_extra_args(false);
+    app.add_option("--log-dir", o->log_dir, "write this run's outputs to DIR (default: run.log_dir)")
+        ->type_name("DIR");
+    ctl = app.add_subcommand("ctl", "send one command to a running daemon and print its reply");
+    ctl->add_option("--socket", o->socket_path, "the daemon's command socket (realtime.socket_path)")
+        ->type_name("PATH")
+        ->capture_default_str();
+    ctl->add_option("command", o->ctl_command, "status | hold | retrain | estimate | save-params | stop")
+        ->required();
+    app.require_subcommand(0, 1);
+    app.footer(
+        "exit codes: 0 completed, 1 internal error, 2 usage/config error, 3 hardware error,\n"
+        "            4 safety stop, 130/143 (129/131) stopped by SIGINT/SIGTERM (SIGHUP/SIGQUIT)\n"
+        "            after a safe stop");
+  }
+};
+
+}  // namespace
+
+std::string usageText() {
+  CliOptions o;
+  Parser p(&o);
+  return p.app.help();
+}
+
+bool parseCommandLine(int argc, char** argv, CliOptions* o, std::string* error) {
+  *o = CliOptions();
+  Parser p(o);
+  try {
+    p.app.parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    o->command = CliCommand::kHelp;
+    return true;
+  } catch (const CLI::ParseError& e) {
+    *error = e.what();
+    return false;
+  }
+  if (p.version) {
+    o->command = CliCommand::kVersion;
+    return true;
+  }
+  if (p.ctl->parsed()) {
+    o->command = CliCommand::kCtl;
+    return true;
+  }
+  if (o->config_path.empty()) {
+    *error = "no configuration given: use --config FILE";
+    return false;
+  }
+  return true;
+}
+
+int runControlClient(const CliOptions& o) {
+  std::string reply, error;
+  if (!sendCommand(o.socket_path, o.ctl_command, &reply, &error)) {
+    std::fprintf(stderr, "armd ctl: %s\n", error.c_str());
+    return kExitHardware;
+  }
+  std::printf("%s\n", reply.c_str());
+  return reply.rfind("ok", 0) == 0 ? kExitCompleted : kExitConfig;
+}
+
+int armdMain(int argc, char** argv) {
+  CliOptions options;
+  std::string error;
+  if (!parseCommandLine(argc, argv, &options, &error)) {
+    std::fprintf(stderr, "armd: %s\nRun 'armd --help' for the usage.\n", error.c_str());
+    return kExitConfig;
+  }
+  switch (options.command) {
+    case CliCommand::kHelp: std::fputs(usageText().c_str(), stdout); return kExitCompleted;
+    case CliCommand::kVersion: std::printf("armd %s\n", ARMD_VERSION); return kExitCompleted;
+    case CliCommand::kCtl: return runControlClient(options);
+    case CliCommand::kRun: break;
+  }
+  return runArmd(options);
+}
+
+}  // namespace armd

@@ -1,0 +1,74 @@
+// The logger: drains the control cycle's queues into the CSV files and the scoring
+// accumulators. In virtual time the run loop calls drainOnce(); in real time it runs as
+// its own low-priority thread that sleeps between drains (no busy polling).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "armd/runtime/config.hpp"
+#include "armd/runtime/force_scoring.hpp"
+#include "armd/runtime/outputs.hpp"
+#include "armd/runtime/records.hpp"
+#include "armd/runtime/spsc_queue.hpp"
+
+namespace armd {
+
+// The queues between the control cycle and the logger, sized for a real-time run.
+struct LogQueues {
+  SpscQueue<ControlRecord> control{1 << 14};
+  SpscQueue<ParamsRecord> params{64};
+  SpscQueue<EstimateRecord> estimates{1 << 14};
+  SpscQueue<ComplianceRecord> compliance{1 << 12};
+
+  std::uint64_t dropped() const {
+    return control.dropped() + params.dropped() + estimates.dropped() + compliance.dropped();
+  }
+};
+
+class LogDrain {
+ public:
+  // Opens control.csv and params.csv in `dir` (ending in '/'). Throws std::runtime_error.
+  LogDrain(const std::string& dir, const Config& cfg, LogQueues& queues);
+  ~LogDrain() { stopThread(); }
+  LogDrain(const LogDrain&) = delete;
+  LogDrain& operator=(const LogDrain&) = delete;
+
+  void drainOnce();
+  void startThread(double period_ms);
+  void stopThread();
+  void flush();
+
+  ForceScore mainScore() const { return main_score_.result(); }
+  ForceScore shadowScore() const { return shadow_score_.result(); }
+  std::uint64_t estimateSamples() const { return estimate_samples_; }
+  const std::vector<ComplianceRecord>& compliance() const { return compliance_; }
+  std::uint64_t complianceDropped() const { return compliance_dropped_; }
+  std::uint64_t controlRows() const { return control_csv_.rows(); }
+  std::uint64_t paramsRows() const { return params_csv_.rows(); }
+  int savedSnapshots() const { return saved_.load(); }
+
+ private:
+  void saveSnapshot(const ParamsRecord& r);
+
+  static constexpr std::size_t kMaxComplianceRecords = 30 * 60 * 100;  // 30 min at 100 Hz
+
+  std::string dir_;
+  const Config& cfg_;
+  LogQueues& queues_;
+  RbfLattice lattice_[kJoints];
+  int node_count_[kJoints];
+  CsvFile control_csv_, params_csv_;
+  ForceScoreAccumulator main_score_, shadow_score_;
+  std::uint64_t estimate_samples_ = 0;
+  std::vector<ComplianceRecord> compliance_;
+  std::uint64_t compliance_dropped_ = 0;
+  std::thread thread_;
+  std::atomic<bool> running_{false};
+  std::atomic<int> saved_{0};
+};
+
+}  // namespace armd

@@ -1,0 +1,159 @@
+#include "run_loops.hpp"
+
+#include <spdlog/spdlog.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <thread>
+#include <vector>
+
+#include "armd/app.hpp"
+#include "operator_commands.hpp"
+#include "signals.hpp"
+
+namespace armd {
+
+double monotonicS() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+RunOutcome VirtualClockRun::run(const std::string& backend_name, const std::string& log_dir) {
+  spdlog::info("running {} on the {} backend, virtual clock, {} Hz; logs in {}", cfg_.run.name, backend_name,
+               cfg_.run.rate_hz, log_dir);
+  RunOutcome out;
+  const double period_us = 1e6 / cfg_.run.rate_hz;
+  double next_progress_s = 60.0;
+  while (out.status == CycleStatus::kRunning) {
+    const double t0 = monotonicS();
+    out.status = cycle_.step();
+    const double us = (monotonicS() - t0) * 1e6;
+    compute_us_.add(us);
+    if (us > period_us) ++overruns_;
+    if ((cycle_.stats().cycles & 1023) == 0) {
+      logs_.drainOnce();
+      if (pendingSignal() != 0) {
+        out.signal_number = pendingSignal();
+        cycle_.safeStop();
+        break;
+      }
+      if (cycle_.timeS() >= next_progress_s) {
+        const Vec9& a = cycle_.controller().aHat();
+        spdlog::info("t = {:.0f} s, phase {}: a1 {:.4f} a3 {:.4f} a8 {:.4f} a9 {:.4f}", cycle_.timeS(),
+                     cycle_.phase(), a[0], a[2], a[7], a[8]);
+        next_progress_s += 60.0;
+      }
+    }
+  }
+  return out;
+}
+
+void RssTracker::sample() {
+  std::ifstream in("/proc/self/statm");
+  long pages_total = 0, pages_resident = 0;
+  if (!(in >> pages_total >> pages_resident)) return;
+  const double mib = static_cast<double>(pages_resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1 << 20);
+  if (samples_ == 0) first_ = mib;
+  if (samples_ == 10) after_warmup_ = mib;
+  last_ = mib;
+  max_ = std::max(max_, mib);
+  ++samples_;
+}
+
+RealtimeRun::RealtimeRun(const Config& cfg, ControlCycle& cycle, LogDrain& logs, CommandServer& server)
+    : cfg_(cfg),
+      cycle_(cycle),
+      logs_(logs),
+      server_(server),
+      loop_(cfg.realtime, cfg.run.rate_hz, cycle, commands_, status_) {}
+
+RunOutcome RealtimeRun::run(const std::string& log_dir) {
+  const RealtimeSettings& rt = cfg_.realtime;
+  RunOutcome out;
+  const std::string lock_error = lockAllMemory();
+  if (!lock_error.empty()) {
+    if (rt.enforce) {
+      cycle_.safeStop();
+      spdlog::error("{}; realtime.policy is enforce (exit {})", lock_error, static_cast<int>(kExitHardware));
+      out.failed_to_start = kExitHardware;
+      return out;
+    }
+    spdlog::warn("{}; continuing (realtime.policy warn)", lock_error);
+  }
+  rss_.sample();
+  const int dma_fd = holdCpuDmaLatency(rt.cpu_dma_latency_us);  // closed at exit
+  if (rt.cpu_dma_latency_us >= 0 && dma_fd < 0) {
+    spdlog::warn("/dev/cpu_dma_latency: cannot hold {} us (deep CPU idle states stay allowed)", rt.cpu_dma_latency_us);
+  }
+  std::string error;
+  std::vector<std::string> warnings;
+  bool started = false;
+  {
+    const StopSignalsBlocked blocked;  // the control and logger threads inherit the mask
+    started = loop_.start(&error, &warnings);
+    if (started) logs_.startThread(rt.logger_period_ms);
+  }
+  if (!started) {
+    cycle_.safeStop();
+    spdlog::error("{} (exit {})", error, static_cast<int>(kExitHardware));
+    out.failed_to_start = kExitHardware;
+    return out;
+  }
+  for (const std::string& w : warnings) spdlog::warn("{}", w);
+  spdlog::info("running {} on the {} backend, real-time clock, {} Hz, SCHED_FIFO {}{}; logs in {}{}", cfg_.run.name,
+               cfg_.backend, cfg_.run.rate_hz, rt.priority, loop_.result().realtime_scheduling ? "" : " (not granted)",
+               log_dir, server_.isOpen() ? "; commands on " + rt.socket_path : "");
+  StatusRecord latest{};
+  bool have_status = false;
+  auto drainStatus = [&] {
+    StatusRecord s;
+    while (status_.tryPop(s)) {
+      latest = s;
+      have_status = true;
+    }
+  };
+  double next_status = monotonicS() + rt.status_period_s;
+  double next_rss = monotonicS() + 1.0;
+  while (!loop_.finished()) {
+    if (pendingSignal() != 0 && out.signal_number == 0) {
+      out.signal_number = pendingSignal();
+      loop_.requestStop();
+    }
+    if (server_.isOpen()) {
+      server_.serveOnce(20, [&](const std::string& line) {
+        drainStatus();
+        return handleOperatorCommand(line, cfg_, cycle_, commands_, latest, have_status);
+      });
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    drainStatus();
+    const double now = monotonicS();
+    if (now >= next_rss) {
+      rss_.sample();
+      next_rss += 1.0;
+    }
+    if (have_status && now >= next_status) {
+      next_status += rt.status_period_s;
+      spdlog::info("t {:.1f} s, phase {}{}, {}{}; e [{:.2e} {:.2e}] rad; a1 {:.3f} a8 {:.3f}; misses {}, overruns {}; "
+                   "last wake-up {:.0f} us, compute {:.1f} us; rss {:.1f} MiB",
+                   latest.t_s, latest.phase, latest.override_active ? " (operator)" : "",
+                   latest.test_mode ? "test" : "train", latest.adapting ? " adapting" : "", latest.e[0], latest.e[1],
+                   latest.a_hat[0], latest.a_hat[7], latest.deadline_misses, latest.overruns,
+                   latest.last_wakeup_latency_us, latest.last_compute_us, rss_.last());
+    }
+  }
+  loop_.join();
+  logs_.stopThread();
+  rss_.sample();
+  out.status = loop_.result().status;
+  out.deadline_stop = loop_.result().deadline_stop;
+  if (out.deadline_stop) out.stop_detail = "deadline policy: wake-up latency beyond realtime limits";
+  if (cycle_.stopRequested()) out.stop_detail = "operator stop";
+  return out;
+}
+
+}  // namespace armd

@@ -1,0 +1,80 @@
+// The two ways a run is clocked: virtual time (the simulated arm, as fast as the CPU
+// allows, deterministic) and real time (the SCHED_FIFO control thread, paced at the
+// control rate; the rig always, the simulated arm with sim.clock realtime).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "armd/runtime/command_server.hpp"
+#include "armd/runtime/config.hpp"
+#include "armd/runtime/control_cycle.hpp"
+#include "armd/runtime/realtime_loop.hpp"
+#include "armd/runtime/timing_histogram.hpp"
+#include "log_drain.hpp"
+
+namespace armd {
+
+struct RunOutcome {
+  CycleStatus status = CycleStatus::kRunning;
+  int signal_number = 0;     // the stop signal that ended the run, or 0
+  std::string stop_detail;   // what stopped it, when the cycle's fault does not say
+  bool deadline_stop = false;
+  int failed_to_start = 0;   // non-zero: the run never started; this is the exit code
+};
+
+double monotonicS();
+
+class VirtualClockRun {
+ public:
+  VirtualClockRun(const Config& cfg, ControlCycle& cycle, LogDrain& logs) : cfg_(cfg), cycle_(cycle), logs_(logs) {}
+  RunOutcome run(const std::string& backend_name, const std::string& log_dir);
+
+  const TimingHistogram& computeUs() const { return compute_us_; }  // includes the simulated plant
+  std::uint64_t overruns() const { return overruns_; }
+
+ private:
+  const Config& cfg_;
+  ControlCycle& cycle_;
+  LogDrain& logs_;
+  TimingHistogram compute_us_;
+  std::uint64_t overruns_ = 0;
+};
+
+// Resident memory of this process, sampled by the supervisor [MiB].
+class RssTracker {
+ public:
+  void sample();
+  double first() const { return first_; }
+  double afterWarmup() const { return after_warmup_; }
+  double last() const { return last_; }
+  double max() const { return max_; }
+  int samples() const { return samples_; }
+
+ private:
+  double first_ = 0.0, after_warmup_ = 0.0, last_ = 0.0, max_ = 0.0;
+  int samples_ = 0;
+};
+
+class RealtimeRun {
+ public:
+  RealtimeRun(const Config& cfg, ControlCycle& cycle, LogDrain& logs, CommandServer& server);
+  // Locks memory, starts the control and logger threads, then supervises (signals,
+  // status line, command socket) until the loop ends.
+  RunOutcome run(const std::string& log_dir);
+
+  const RealtimeLoop& loop() const { return loop_; }
+  const RssTracker& rss() const { return rss_; }
+
+ private:
+  const Config& cfg_;
+  ControlCycle& cycle_;
+  LogDrain& logs_;
+  CommandServer& server_;
+  SpscQueue<OperatorCommand> commands_{64};  // declared before the loop: they outlive its thread
+  SpscQueue<StatusRecord> status_{256};
+  RealtimeLoop loop_;
+  RssTracker rss_;
+};
+
+}  // namespace armd

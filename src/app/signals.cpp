@@ -1,0 +1,73 @@
+#include "signals.hpp"
+
+#include <pthread.h>
+
+#include <cstdlib>
+#include <exception>
+
+#include "armd/app.hpp"
+#include "armd/runtime/hal.hpp"
+
+namespace armd {
+
+namespace {
+
+volatile std::sig_atomic_t g_signal = 0;
+
+// The hardware in use, for a last zero-volts write when the process dies abnormally.
+Hal* volatile g_emergency_hal = nullptr;
+
+extern "C" void onStopSignal(int sig) { g_signal = sig; }
+
+extern "C" void onFatalSignal(int sig) {
+  if (Hal* hal = g_emergency_hal) hal->writeZero();  // best effort: the outputs must not stay on
+  std::signal(sig, SIG_DFL);
+  std::raise(sig);
+}
+
+void onTerminate() {
+  if (Hal* hal = g_emergency_hal) hal->writeZero();
+  std::abort();
+}
+
+constexpr int kStopSignals[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT};
+
+}  // namespace
+
+void installSignalHandlers() {
+  g_signal = 0;
+  for (int sig : kStopSignals) std::signal(sig, onStopSignal);
+  std::signal(SIGPIPE, SIG_IGN);
+  for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) std::signal(sig, onFatalSignal);
+  std::set_terminate(onTerminate);
+}
+
+int pendingSignal() { return g_signal; }
+
+void setEmergencyHal(Hal* hal) { g_emergency_hal = hal; }
+
+int signalExitCode(int sig) {
+  if (sig == SIGINT) return kExitSigint;
+  if (sig == SIGTERM) return kExitSigterm;
+  return 128 + sig;
+}
+
+const char* signalReason(int sig) {
+  switch (sig) {
+    case SIGINT: return "sigint";
+    case SIGHUP: return "sighup";
+    case SIGQUIT: return "sigquit";
+    default: return "sigterm";
+  }
+}
+
+StopSignalsBlocked::StopSignalsBlocked() {
+  sigset_t set;
+  sigemptyset(&set);
+  for (int sig : kStopSignals) sigaddset(&set, sig);
+  pthread_sigmask(SIG_BLOCK, &set, &old_);
+}
+
+StopSignalsBlocked::~StopSignalsBlocked() { pthread_sigmask(SIG_SETMASK, &old_, nullptr); }
+
+}  // namespace armd

@@ -1,0 +1,287 @@
+#include "summary.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "armd/core/arm_model.hpp"
+#include "armd/runtime/compliance_scoring.hpp"
+#include "armd/runtime/force_scoring.hpp"
+
+namespace armd {
+
+namespace {
+
+using Json = nlohmann::ordered_json;  // keys in insertion order; NaN and Inf become null
+
+std::vector<double> toVector(const Vec9& v) { return std::vector<double>(v.data(), v.data() + kParams); }
+std::vector<double> axes(const double v[3]) { return {v[0], v[1], v[2]}; }
+
+// Max |learned - true| over [lo, hi] as a percentage of max |true| there.
+double frictionErrorPctOfPeak(const AdaptiveController& c, int joint, const sim::FrictionModel& truth, double lo,
+                              double hi) {
+  if (!(hi > lo)) return std::nan("");
+  double peak = 0.0, worst = 0.0;
+  const int n = 2000;
+  for (int k = 0; k <= n; ++k) {
+    const double v = lo + (hi - lo) * k / n;
+    const double f = truth.velocityTorque(v);
+    peak = std::max(peak, std::abs(f));
+    worst = std::max(worst, std::abs(c.learnedFriction(joint, v) - f));
+  }
+  return peak > 0.0 ? 100.0 * worst / peak : std::nan("");
+}
+
+// The figures both the summary and the log report.
+struct ModelScores {
+  Vec9 a_reference = Vec9::Zero();  // a_true in simulation, the model on the rig
+  std::vector<double> a_error_pct;
+  std::vector<double> friction_error_pct, velocity_lo, velocity_hi;
+};
+
+ModelScores modelScores(const RunSummaryInputs& in) {
+  ModelScores s;
+  const CycleStats& st = in.cycle.stats();
+  const Vec9& a_hat = in.cycle.controller().aHat();
+  s.a_reference = in.truth ? in.truth->a_true : nominalParameters();
+  for (int k = 0; k < kParams; ++k) {
+    s.a_error_pct.push_back(100.0 * (a_hat[k] - s.a_reference[k]) / std::abs(s.a_reference[k]));
+  }
+  for (int i = 0; i < kJoints; ++i) {
+    const bool trained = st.adapting_cycles > 0;
+    const double lo = trained ? st.train_dq_d_min[i] : std::nan("");
+    const double hi = trained ? st.train_dq_d_max[i] : std::nan("");
+    s.velocity_lo.push_back(lo);
+    s.velocity_hi.push_back(hi);
+    s.friction_error_pct.push_back(
+        in.truth ? frictionErrorPctOfPeak(in.cycle.controller(), i, in.truth->friction[i], lo, hi) : std::nan(""));
+  }
+  return s;
+}
+
+Json scoreJson(const ForceScore& s, EstimatorKind kind) {
+  Json j;
+  j["estimator"] = estimatorName(kind);
+  j["rms_n"] = axes(s.rms_n);
+  j["max_n"] = axes(s.max_n);
+  j["p95_n"] = axes(s.p95_n);
+  j["delay_ms"] = s.delay_ms;
+  j["zero_force_rms_n"] = axes(s.zero_force_rms_n);
+  j["nonzero_force_rms_n"] = axes(s.nonzero_force_rms_n);
+  j["samples"] = s.samples;
+  j["nonzero_force_samples"] = s.nonzero_force_samples;
+  j["zero_force_samples"] = s.zero_force_samples;
+  return j;
+}
+
+Json forceEstimateJson(const RunSummaryInputs& in) {
+  const EstimatorSettings& est = in.cfg.estimator;
+  Json j;
+  if (!est.enabled || est.reference == ForceReference::kNone || in.logs.estimateSamples() == 0) {
+    j["reference"] = "none";
+    return j;
+  }
+  // The main estimator's numbers at the top level (SPEC 13), both in detail below.
+  const ForceScore main = in.logs.mainScore();
+  j["reference"] = referenceName(est.reference);
+  j["rms_n"] = axes(main.rms_n);
+  j["max_n"] = axes(main.max_n);
+  j["p95_n"] = axes(main.p95_n);
+  j["delay_ms"] = main.delay_ms;
+  j["zero_force_rms_n"] = axes(main.zero_force_rms_n);
+  j["main"] = scoreJson(main, est.main);
+  if (est.shadow != EstimatorKind::kNone) j["shadow"] = scoreJson(in.logs.shadowScore(), est.shadow);
+  return j;
+}
+
+Json complianceJson(const RunSummaryInputs& in) {
+  const Config& cfg = in.cfg;
+  const std::vector<PushWindow> no_pushes;
+  const std::vector<PushWindow>& pushes = in.truth ? in.truth->pushes : no_pushes;
+  const WallContactSettings wall = in.truth ? in.truth->wall : WallContactSettings{};
+  const ComplianceScore score = scoreCompliance(in.logs.compliance(), pushes, cfg.compliance.admittance, wall);
+  const AdmittanceSettings& a = cfg.compliance.admittance;
+  double slow = 0.0, fast = 0.0;
+  admittanceTimeConstants(a.mass_kg[0], a.damping_ns_m[0], a.stiffness_n_m[0], &slow, &fast);
+  Json j;
+  j["source"] = cfg.compliance.source == ComplianceSource::kSensor ? "sensor" : "estimate";
+  j["model_time_constants_s"] = {slow, fast};
+  Json list = Json::array();
+  for (const PushScore& p : score.pushes) {
+    Json push;
+    push["start_s"] = p.start_s;
+    push["force_n"] = p.force_n;
+    push["steady_deflection_m"] = p.steady_deflection_m;
+    push["expected_deflection_m"] = p.expected_deflection_m;
+    push["deflection_error_pct"] = p.deflection_error_pct;
+    push["fitted_time_constant_s"] = p.fitted_time_constant_s;
+    push["model_time_constant_s"] = p.model_time_constant_s;
+    push["time_constant_error_pct"] = p.time_constant_error_pct;
+    push["residual_after_release_m"] = p.residual_after_release_m;
+    push["release_window_s"] = p.release_window_s;
+    list.push_back(push);
+  }
+  j["pushes"] = list;
+  j["no_push_drift_m"] = score.no_push_drift_m;
+  j["no_push_window_s"] = score.no_push_window_s;
+  if (wall.enabled) {
+    const WallScore& w = score.wall;
+    j["wall"] = {{"contact", w.contact},
+                 {"first_contact_s", w.first_contact_s},
+                 {"contact_losses", w.contact_losses},
+                 {"settled_force_n", w.settled_force_n},
+                 {"expected_force_n", w.expected_force_n},
+                 {"nominal_penetration_m", w.nominal_penetration_m}};
+  }
+  return j;
+}
+
+Json histogramJson(const TimingHistogram& h) {
+  return {{"p50", h.percentile(50)},
+          {"p99", h.percentile(99)},
+          {"p99.9", h.percentile(99.9)},
+          {"max", h.max()},
+          {"samples", h.count()}};
+}
+
+Json excitationJson(const PlanReport& plan) {
+  Json j = Json::object();
+  for (const PhaseExcitation& pe : plan.excitation) {
+    j[pe.name] = {{"phase", pe.phase},
+                  {"min_eigenvalue", pe.report.min_eigenvalue},
+                  {"condition_number", pe.report.condition_number},
+                  {"plain_min_eigenvalue", pe.report.plain_min_eigenvalue},
+                  {"plain_condition_number", pe.report.plain_condition_number},
+                  {"visited_rbf_nodes", pe.report.visited_nodes},
+                  {"poorly_exciting", pe.poorly_exciting}};
+  }
+  return j;
+}
+
+Json timingJson(const RunSummaryInputs& in) {
+  Json j;
+  j["rate_hz"] = in.cfg.run.rate_hz;
+  if (in.realtime_run) {
+    const RealtimeLoop& loop = in.realtime_run->loop();
+    const RealtimeResult& r = loop.result();
+    j["realtime_scheduling"] = r.realtime_scheduling;
+    j["compute_us"] = histogramJson(loop.computeUs());
+    j["wakeup_latency_us"] = histogramJson(loop.wakeupLatencyUs());
+    j["overruns"] = r.overruns;
+    j["deadline_tolerance_us"] = in.cfg.realtime.deadline_tolerance_us;
+    j["deadline_misses"] = r.deadline_misses;
+    j["max_consecutive_misses"] = r.max_consecutive_misses;
+    j["minor_faults_after_warmup"] = static_cast<std::int64_t>(r.minor_faults_after_warmup);
+  } else if (in.virtual_run) {
+    Json compute = histogramJson(in.virtual_run->computeUs());
+    compute["includes"] = "simulated plant (virtual clock)";
+    j["compute_us"] = compute;
+    j["overruns"] = in.virtual_run->overruns();
+  }
+  return j;
+}
+
+
+}  // namespace
+
+std::string faultText(const CycleStats& st) {
+  std::string s = st.fault_what;
+  if (st.fault_joint >= 0) s += " (joint " + std::to_string(st.fault_joint + 1) + ")";
+  if (st.fault_errno != 0) s += std::string(": ") + std::strerror(st.fault_errno);
+  return s;
+}
+
+const char* statusReason(CycleStatus s) {
+  switch (s) {
+    case CycleStatus::kFinished: return "completed";
+    case CycleStatus::kSafetyStop: return "safety_stop";
+    case CycleStatus::kHardwareFault: return "hardware_fault";
+    case CycleStatus::kRunning: break;
+  }
+  return "running";
+}
+
+std::string summaryJson(const RunSummaryInputs& in) {
+  const CycleStats& st = in.cycle.stats();
+  const AdaptiveController& controller = in.cycle.controller();
+  const ModelScores scores = modelScores(in);
+  Json s;
+  s["armd_version"] = ARMD_VERSION;
+  s["exit_code"] = in.exit_code;
+  s["exit_reason"] = in.exit_reason;
+  if (st.faults != kFaultNone) s["fault"] = faultText(st);
+  if (!in.outcome.stop_detail.empty()) s["stop"] = in.outcome.stop_detail;
+  s["config"] = in.cfg.source_file;
+  s["backend"] = in.backend_name;
+  s["clock"] = in.cfg.realtime_clock ? "realtime" : "virtual";
+  s["sim_time_s"] = in.cycle.timeS();
+  s["wall_time_s"] = in.wall_s;
+  s["cycles"] = st.cycles;
+  s["a_hat"] = toVector(controller.aHat());
+  s[in.truth ? "a_true" : "a_model"] = toVector(scores.a_reference);
+  s["a_error_pct"] = scores.a_error_pct;
+  Json significant = Json::object();
+  for (int k : in.cfg.excitation.significant) significant["a" + std::to_string(k + 1)] = scores.a_error_pct[k];
+  s["significant_error_pct"] = significant;
+  s["friction_error_pct_of_peak"] = scores.friction_error_pct;
+  s["friction_velocity_range_rad_s"] = {{"joint1", {scores.velocity_lo[0], scores.velocity_hi[0]}},
+                                        {"joint2", {scores.velocity_lo[1], scores.velocity_hi[1]}}};
+  std::vector<double> rms, mx;
+  for (int i = 0; i < kJoints; ++i) {
+    rms.push_back(st.tracking_samples ? std::sqrt(st.tracking_sq_sum[i] / st.tracking_samples) : 0.0);
+    mx.push_back(st.tracking_max[i]);
+  }
+  s["tracking_rms_rad"] = rms;
+  s["tracking_max_rad"] = mx;
+  s["force_estimate"] = forceEstimateJson(in);
+  if (in.cfg.compliance.enabled) s["compliance"] = complianceJson(in);
+  s["excitation"] = excitationJson(in.plan);
+  s["rbf_out_of_range_visits"] = {controller.rbf(0).outOfRangeVisits(), controller.rbf(1).outOfRangeVisits()};
+  s["output_clamped_cycles"] = st.clamped_cycles;
+  s["encoder_rereads"] = st.encoder_rereads;
+  s["encoder_glitches_kept"] = st.encoder_glitches_kept;
+  s["pinv_damped_cycles"] = st.pinv_damped_cycles;
+  s["timing"] = timingJson(in);
+  if (in.realtime_run) {
+    const RssTracker& rss = in.realtime_run->rss();
+    s["memory"] = {{"rss_start_mib", rss.first()},
+                   {"rss_after_10s_mib", rss.afterWarmup()},
+                   {"rss_end_mib", rss.last()},
+                   {"rss_max_mib", rss.max()},
+                   {"samples", rss.samples()}};
+  }
+  s["log"] = {{"rows", in.logs.controlRows()},
+              {"params_rows", in.logs.paramsRows()},
+              {"dropped", in.queue_rows_dropped},
+              {"compliance_records_dropped", in.logs.complianceDropped()}};
+  return s.dump(2) + "\n";
+}
+
+void logRunResult(const RunSummaryInputs& in) {
+  const Config& cfg = in.cfg;
+  const ModelScores scores = modelScores(in);
+  const Vec9& a = in.cycle.controller().aHat();
+  spdlog::info("{} after {:.1f} s simulated in {:.2f} s wall; a_hat = [{:.4f} {:.4f} {:.4f} {:.4f} {:.4f} {:.4f} "
+               "{:.4f} {:.4f} {:.4f}]",
+               in.exit_reason, in.cycle.timeS(), in.wall_s, a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8]);
+  for (int k : cfg.excitation.significant) spdlog::info("a{} error {:+.2f} %", k + 1, scores.a_error_pct[k]);
+  spdlog::info("friction error {:.2f} % / {:.2f} % of peak over [{:.3f}, {:.3f}] / [{:.3f}, {:.3f}] rad/s",
+               scores.friction_error_pct[0], scores.friction_error_pct[1], scores.velocity_lo[0],
+               scores.velocity_hi[0], scores.velocity_lo[1], scores.velocity_hi[1]);
+  if (!cfg.estimator.enabled || in.logs.estimateSamples() == 0) return;
+  for (bool shadow : {false, true}) {
+    if (shadow && cfg.estimator.shadow == EstimatorKind::kNone) continue;
+    const ForceScore s = shadow ? in.logs.shadowScore() : in.logs.mainScore();
+    spdlog::info("force estimate ({}, {}): rms [{:.3f} {:.3f} {:.3f}] N, max [{:.2f} {:.2f} {:.2f}] N, "
+                 "delay {:.1f} ms, zero-force rms [{:.3f} {:.3f} {:.3f}] N",
+                 shadow ? "shadow" : "main", estimatorName(shadow ? cfg.estimator.shadow : cfg.estimator.main),
+                 s.rms_n[0], s.rms_n[1], s.rms_n[2], s.max_n[0], s.max_n[1], s.max_n[2], s.delay_ms,
+                 s.zero_force_rms_n[0], s.zero_force_rms_n[1], s.zero_force_rms_n[2]);
+  }
+}
+
+}  // namespace armd
