@@ -84,6 +84,7 @@ add_library(armd_app STATIC
   src/app/cli.cpp
   src/app/log_drain.cpp
   src/app/operator_commands.cpp
+  src/app/rig_commands.cpp
   src/app/run_loops.cpp
   src/app/signals.cpp
   src/app/summary.cpp

@@ -16,6 +16,7 @@ add_library(armd_comedi STATIC
   comedi_backend.cpp
   comedi_describe.cpp
   system_calls.cpp
+  rig_tools.cpp
 )
 target_include_directories(armd_comedi PUBLIC ${PROJECT_SOURCE_DIR}/drivers ${COMEDI_INCLUDE_DIR})
 target_link_libraries(armd_comedi PUBLIC armd_runtime)

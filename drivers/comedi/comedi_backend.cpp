@@ -54,6 +54,13 @@ void ComediBackend::closeAll() noexcept {
 // Real-time path
 
 HalResult ComediBackend::read(RawInputs& in) noexcept {
+  if (outputsBlocked()) {  // the fatal handler zeroed: never put a command back, no heartbeat
+    for (int i = 0; i < kJoints; ++i) ao_data_[i] = zero_code_[i];
+    heartbeat_level_ = 0;
+  } else {
+    heartbeat_level_ ^= heartbeat_data_[0];
+  }
+  heartbeat_data_[1] = heartbeat_level_;  // the kernel returns every line's level in data[1]
   const double start_s = sys_.monotonic_s();
   const int done = comedi_do_insnlist(dev_, &cycle_list_);
   const double end_s = sys_.monotonic_s();
@@ -94,6 +101,10 @@ HalResult ComediBackend::rereadCounter(int joint, std::uint32_t& raw) noexcept {
 
 HalResult ComediBackend::write(const Vec2& volts) noexcept {
   HalResult result = HalResult::success();
+  if (outputsBlocked()) {
+    for (int i = 0; i < kJoints; ++i) ao_data_[i] = zero_code_[i];
+    return result;
+  }
   for (int i = 0; i < kJoints; ++i) {
     if (!std::isfinite(volts[i])) {
       ao_data_[i] = zero_code_[i];
@@ -116,6 +127,7 @@ HalResult ComediBackend::write(const Vec2& volts) noexcept {
 
 void ComediBackend::writeZero() noexcept {
   for (int i = 0; i < kJoints; ++i) ao_data_[i] = zero_code_[i];      // the next cycle applies 0 V too
+  heartbeat_level_ = 0;                                              // the zero list sets the line low
   if (dev_ && outputs_ready_) comedi_do_insnlist(dev_, &zero_list_);  // best effort: nothing to do if it fails
 }
 
@@ -260,6 +272,12 @@ void ComediBackend::buildInstructionLists() {
   }
   for (int i = 0; i < kJoints; ++i)
     add(INSN_WRITE, daq_.command[i].subdevice, daq_.command[i].chanspec, 1, &ao_data_[i]);
+  const HeartbeatLine& hb = s.heartbeat;
+  if (hb.enabled) {
+    heartbeat_data_[0] = lsampl_t{1} << hb.channel;
+    heartbeat_data_[1] = heartbeat_level_ = 0;
+    add(INSN_BITS, static_cast<unsigned>(hb.subdevice), 0, 2, heartbeat_data_);
+  }
   cycle_list_.n_insns = static_cast<unsigned>(n);
   cycle_list_.insns = cycle_insns_;
 
@@ -285,6 +303,17 @@ void ComediBackend::buildInstructionLists() {
   }
   zero_list_.n_insns = kJoints;
   zero_list_.insns = zero_insns_;
+  if (hb.enabled) {  // the heartbeat line low: no toggle, and no level to mistake for one
+    zero_heartbeat_data_[0] = lsampl_t{1} << hb.channel;
+    zero_heartbeat_data_[1] = 0;
+    comedi_insn& z = zero_insns_[kJoints];
+    z = comedi_insn{};
+    z.insn = INSN_BITS;
+    z.subdev = static_cast<unsigned>(hb.subdevice);
+    z.n = 2;
+    z.data = zero_heartbeat_data_;
+    zero_list_.n_insns = kJoints + 1;
+  }
   outputs_ready_ = true;
 
   std::ostringstream what;
@@ -348,7 +377,9 @@ bool ComediBackend::open(std::string* error) {
 
   // Nobody else may drive the outputs or reconfigure the counters while armd runs.
   const unsigned wanted[kMaxLocks] = {daq_.command[0].subdevice, daq_.command[1].subdevice, daq_.counter[0].subdevice,
-                                      daq_.counter[1].subdevice};
+                                      daq_.counter[1].subdevice,
+                                      static_cast<unsigned>(s.heartbeat.enabled ? s.heartbeat.subdevice
+                                                                                : daq_.command[0].subdevice)};
   for (unsigned sub : wanted) {
     if (std::find(locked_subdevice_, locked_subdevice_ + n_locked_, sub) != locked_subdevice_ + n_locked_) continue;
     if (comedi_lock(dev_, sub) < 0) {
@@ -366,6 +397,14 @@ bool ComediBackend::open(std::string* error) {
                       comedi_from_phys(0.0, &nominal, ao.maxdata));
   }
 
+  if (s.heartbeat.enabled &&
+      comedi_dio_config(dev_, static_cast<unsigned>(s.heartbeat.subdevice), static_cast<unsigned>(s.heartbeat.channel),
+                        COMEDI_OUTPUT) < 0) {
+    *error = s.device + ": heartbeat line: DIO subdevice " + std::to_string(s.heartbeat.subdevice) + " channel " +
+             std::to_string(s.heartbeat.channel) + " cannot be made an output: " + comedi_strerror(comedi_errno()) +
+             " (hal.comedi.heartbeat)";
+    return false;
+  }
   if (!setUpConverters(error)) return false;
   buildInstructionLists();
   writeZero();
@@ -394,6 +433,31 @@ bool ComediBackend::open(std::string* error) {
       jr3_.reset();
       return false;
     }
+  }
+  return true;
+}
+
+bool ComediBackend::configureUpDownInputs(std::string* error) {
+  const DaqSettings& s = settings_.daq;
+  for (int i = 0; i < kJoints; ++i) {
+    const int line = s.joint[i].counter.up_down_dio;
+    if (comedi_dio_config(dev_, static_cast<unsigned>(s.dio_subdevice), static_cast<unsigned>(line), COMEDI_INPUT) < 0) {
+      *error = s.device + ": " + jointName(i) + " up/down line DIO" + std::to_string(line) + " (subdevice " +
+               std::to_string(s.dio_subdevice) + "): " + comedi_strerror(comedi_errno()) +
+               " (hal.comedi.dio_subdevice, " + jointKey(i) + ".counter.up_down_dio)";
+      return false;
+    }
+  }
+  return true;
+}
+
+bool ComediBackend::readUpDownLine(int joint, unsigned* level, std::string* error) {
+  const DaqSettings& s = settings_.daq;
+  const int line = s.joint[joint].counter.up_down_dio;
+  if (comedi_dio_read(dev_, static_cast<unsigned>(s.dio_subdevice), static_cast<unsigned>(line), level) < 0) {
+    *error = s.device + ": reading the up/down line DIO" + std::to_string(line) + " failed: " +
+             comedi_strerror(comedi_errno());
+    return false;
   }
   return true;
 }

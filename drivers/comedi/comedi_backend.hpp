@@ -18,6 +18,11 @@
 // An AI code at either end of its range (0 or maxdata) is reported as a read failure
 // naming the channel (ERANGE), never as a number or NaN.
 //
+// Heartbeat (hal.comedi.heartbeat): the list's last instruction toggles one DIO line, so
+// the line toggles at the control rate only while whole cycles succeed; writeZero() sets
+// it low. Once outputsBlocked() (the fatal-signal handler zeroed), read() and write() keep
+// the stored codes at zero and stop the heartbeat.
+//
 // read(), rereadCounter(), write() and writeZero() are real-time safe: no allocation, no
 // locks, no logging, no exceptions; only the comedilib / ioctl calls themselves. Failure
 // messages are owned by the backend and built at open.
@@ -63,6 +68,10 @@ class ComediBackend final : public Hal {
   const Wrench& jr3Tare() const { return tare_; }                    // subtracted from every JR3 reading
   lsampl_t commandCode(int joint) const { return ao_data_[joint]; }  // applied by the next read()
   lsampl_t zeroCode(int joint) const { return zero_code_[joint]; }
+  // For `armd probe` (non-real-time): the up/down lines (hal.comedi.dio_subdevice,
+  // jointN.counter.up_down_dio) made inputs, and one read.
+  bool configureUpDownInputs(std::string* error);
+  bool readUpDownLine(int joint, unsigned* level, std::string* error);
 
  private:
   friend std::unique_ptr<ComediBackend> openComediBackend(const ComediSettings&, const SystemCalls&, std::string*);
@@ -77,14 +86,14 @@ class ComediBackend final : public Hal {
   bool tareJr3(std::string* error);
   void closeAll() noexcept;
 
-  static constexpr int kMaxCycleInsns = 10;
+  static constexpr int kMaxCycleInsns = 11;  // counters 2, AI 3 each, AO 2, heartbeat 1
 
   ComediSettings settings_;
   SystemCalls sys_;
   comedi_t* dev_ = nullptr;
   ResolvedDaq daq_;
-  static constexpr int kMaxLocks = 4;  // AO (one or two subdevices) and both counters
-  unsigned locked_subdevice_[kMaxLocks] = {0, 0, 0, 0};
+  static constexpr int kMaxLocks = 5;  // AO (one or two subdevices), both counters, the heartbeat's DIO
+  unsigned locked_subdevice_[kMaxLocks] = {0, 0, 0, 0, 0};
   int n_locked_ = 0;
   comedi_polynomial_t ai_to_volts_[kJoints] = {};
   comedi_polynomial_t ao_from_volts_[kJoints] = {};
@@ -102,8 +111,11 @@ class ComediBackend final : public Hal {
   lsampl_t ai_hint_data_[kJoints] = {0, 0};
   lsampl_t wait_data_[kJoints] = {0, 0};
   lsampl_t ao_data_[kJoints] = {0, 0};  // the stored command codes
-  // writeZero's list and the re-read lists.
-  comedi_insn zero_insns_[kJoints] = {};
+  lsampl_t heartbeat_data_[2] = {0, 0};  // INSN_BITS: mask, bits
+  lsampl_t heartbeat_level_ = 0;          // toggled by every read()
+  // writeZero's list (and the heartbeat line low) and the re-read lists.
+  comedi_insn zero_insns_[kJoints + 1] = {};
+  lsampl_t zero_heartbeat_data_[2] = {0, 0};
   comedi_insnlist zero_list_ = {};
   lsampl_t zero_data_[kJoints] = {0, 0};
   comedi_insn reread_insns_[kJoints] = {};

@@ -29,8 +29,9 @@ AnalogChannel readAnalog(const YamlSection& s, AnalogChannel a) {
 
 CounterChannel readCounter(const YamlSection& s, CounterChannel c, int counter_bits) {
   c.subdevice = s.integer("subdevice", c.subdevice, Range::between(0, 255));
-  // E-series routes PFI0..9 to the counter source; M-series has PFI0..15.
+  // E-series has PFI0..9, M-series PFI0..15: the board's own count is checked at open.
   c.clock_pfi = s.integer("clock_pfi", c.clock_pfi, Range::between(0, 15));
+  c.up_down_dio = s.integer("up_down_dio", c.up_down_dio, Range::between(0, 31));
   c.count_falling_edge =
       s.choice("clock_edge", c.count_falling_edge ? "falling" : "rising", {"falling", "rising"}) == "falling";
   const double max_count = std::min(std::ldexp(1.0, counter_bits) - 1.0, 2147483647.0);
@@ -43,11 +44,11 @@ CounterChannel readCounter(const YamlSection& s, CounterChannel c, int counter_b
 JointIo defaultJoint(int joint) {
   JointIo io;
   if (joint == 0) {  // pitch: the old code's counter channel 1, AI 2, AO 1
-    io.counter = CounterChannel{12, 3, true, 0};
+    io.counter = CounterChannel{12, 3, 7, true, 0};
     io.monitor = AnalogChannel{0, 2, 5.0, AnalogReference::kGround};
     io.command = AnalogChannel{1, 1, 10.0, AnalogReference::kGround};
   } else {  // roll: the old code's counter channel 0, AI 1, AO 0
-    io.counter = CounterChannel{11, 8, true, 0};
+    io.counter = CounterChannel{11, 8, 6, true, 0};
     io.monitor = AnalogChannel{0, 1, 5.0, AnalogReference::kGround};
     io.command = AnalogChannel{1, 0, 10.0, AnalogReference::kGround};
   }
@@ -70,6 +71,19 @@ void readDaq(const YamlSection& s, const Config& config, DaqSettings* daq) {
   const std::string cal = s.choice("calibration", "auto", {"auto", "required", "off"});
   daq->calibration = cal == "required" ? Calibration::kRequired : cal == "off" ? Calibration::kOff : Calibration::kAuto;
   daq->calibration_file = s.text("calibration_file", "");
+  daq->driver = s.text("driver", daq->driver);
+  daq->board = s.text("board", daq->board);
+  if (daq->driver.empty()) s.fail("driver", "expected the comedi driver name, e.g. ni_pcimio");
+  if (daq->board.empty()) s.fail("board", "expected the board name, e.g. pci-6025e");
+  daq->pfi_subdevice = s.integer("pfi_subdevice", daq->pfi_subdevice, Range::between(0, 255));
+  daq->dio_subdevice = s.integer("dio_subdevice", daq->dio_subdevice, Range::between(0, 255));
+  {
+    const YamlSection hb = s.section("heartbeat");
+    daq->heartbeat.enabled = hb.boolean("enabled", false);
+    daq->heartbeat.subdevice = hb.integer("subdevice", daq->dio_subdevice, Range::between(0, 255));
+    daq->heartbeat.channel = hb.integer("channel", 0, Range::between(0, 31));
+    hb.finish();
+  }
 
   for (int i = 0; i < kJoints; ++i) {
     const YamlSection j = s.section(jointKey(i));
@@ -96,6 +110,10 @@ void readDaq(const YamlSection& s, const Config& config, DaqSettings* daq) {
   }
   if (a.counter.clock_pfi == b.counter.clock_pfi) {
     s.section("joint2").section("counter").fail("clock_pfi", "both counters are clocked from the same PFI line");
+  }
+  if (daq->heartbeat.enabled && daq->heartbeat.subdevice == daq->dio_subdevice &&
+      (daq->heartbeat.channel == a.counter.up_down_dio || daq->heartbeat.channel == b.counter.up_down_dio)) {
+    s.section("heartbeat").fail("channel", "is a counter's up/down line (jointN.counter.up_down_dio)");
   }
   s.finish();
 }

@@ -34,7 +34,9 @@ struct AnalogChannel {
 // direction on the counter's dedicated UP_DOWN pin. Channel 0 (the count) is used.
 struct CounterChannel {
   int subdevice = 11;
-  int clock_pfi = 8;                // PFI line wired to the LS7184 CLK output
+  int clock_pfi = 8;                // PFI line wired to the LS7184 CLK output (checked against the board's PFI count)
+  int up_down_dio = 6;              // DIO line (subdevice dio_subdevice) shared with this counter's UP_DOWN pin:
+                                    // read by `armd probe` only (GPCTR0_UP_DOWN = DIO6, GPCTR1_UP_DOWN = DIO7)
   bool count_falling_edge = true;   // the CLK pulses are active low (thesis Appendix A.2)
   std::uint32_t initial_count = 0;  // written while disarmed, before arming
 };
@@ -51,8 +53,24 @@ enum class Calibration {
   kOff,       // nominal linear conversion from range and maxdata
 };
 
+// An optional heartbeat: one DIO line toggled by every cycle's instruction list, for an
+// external watchdog (a retriggerable monostable) that holds the drives' enable while the
+// line keeps toggling (docs/rig.md, "Fail-safe").
+struct HeartbeatLine {
+  bool enabled = false;
+  int subdevice = 2;  // the 6025E's DIO subdevice
+  int channel = 0;
+};
+
 struct DaqSettings {
   std::string device = "/dev/comedi0";
+  // The board armd expects behind `device` (comedi minors follow attach order): a different
+  // driver or board is a hardware error naming both.
+  std::string driver = "ni_pcimio";
+  std::string board = "pci-6025e";
+  int pfi_subdevice = 7;  // the PFI lines (NI_PFI_DIO_SUBDEV): their count bounds clock_pfi
+  int dio_subdevice = 2;  // the DIO port carrying the up/down lines (probe)
+  HeartbeatLine heartbeat;
   JointIo joint[kJoints];
   int ai_settle_ns = 10000;  // mux settling before each AI conversion (INSN_WAIT, < 100 us); 0 = none
   Calibration calibration = Calibration::kAuto;

@@ -171,13 +171,45 @@ std::string comediOpenErrorText(const std::string& path, int err) {
   return out;
 }
 
+bool checkDaqIdentity(comedi_t* dev, const DaqSettings& settings, std::string* error) {
+  const char* driver = comedi_get_driver_name(dev);
+  const char* board = comedi_get_board_name(dev);
+  const std::string found_driver = driver ? driver : "?", found_board = board ? board : "?";
+  if (found_driver == settings.driver && found_board == settings.board) return true;
+  *error = settings.device + ": found driver " + found_driver + ", board " + found_board + "; expected driver " +
+           settings.driver + ", board " + settings.board +
+           " (hal.comedi.driver / hal.comedi.board). Comedi numbers its devices in the order the drivers attach: "
+           "see comedi_board_info on each /dev/comediN and set hal.comedi.device (and hal.jr3.device) to match";
+  return false;
+}
+
 bool resolveDaq(comedi_t* dev, const DaqSettings& settings, ResolvedDaq* out, std::string* error) {
   const std::string& path = settings.device;
+  if (!checkDaqIdentity(dev, settings, error)) return false;
   const lsampl_t counter_mask = static_cast<lsampl_t>((std::uint64_t{1} << settings.counter_bits) - 1);
+  // The PFI lines a counter can be clocked from: NI_GPCT_PFI_CLOCK_SRC_BITS(x) of a line the
+  // board does not have selects another source without an error (E-series: 10 lines).
+  if (!checkSubdevice(dev, path, settings.pfi_subdevice, 0, COMEDI_SUBD_DIO, "PFI lines", "hal.comedi.pfi_subdevice",
+                      error)) {
+    return false;
+  }
+  const int pfi_lines = comedi_get_n_channels(dev, static_cast<unsigned>(settings.pfi_subdevice));
+  if (settings.heartbeat.enabled &&
+      !checkSubdevice(dev, path, settings.heartbeat.subdevice, settings.heartbeat.channel, COMEDI_SUBD_DIO,
+                      "heartbeat line", "hal.comedi.heartbeat", error)) {
+    return false;
+  }
   for (int i = 0; i < kJoints; ++i) {
     const JointIo& io = settings.joint[i];
     const std::string key = std::string("hal.comedi.") + jointKey(i);
     const std::string who = jointName(i);
+    if (io.counter.clock_pfi >= pfi_lines) {
+      *error = path + ": " + who + " counter: clock_pfi " + std::to_string(io.counter.clock_pfi) + ", but the " +
+               settings.board + " has PFI0..PFI" + std::to_string(pfi_lines - 1) + " (subdevice " +
+               std::to_string(settings.pfi_subdevice) + " has " + std::to_string(pfi_lines) + " lines; " + key +
+               ".counter.clock_pfi)";
+      return false;
+    }
     if (!checkSubdevice(dev, path, io.counter.subdevice, 0, COMEDI_SUBD_COUNTER, who + " counter", key + ".counter",
                         error)) {
       return false;

@@ -41,7 +41,14 @@ std::string rangesText(comedi_t* dev, unsigned subdevice, unsigned channel);  //
 // The message for a failed comedi_open, naming the path and what to check.
 std::string comediOpenErrorText(const std::string& path, int err);
 
-// Subdevice types, channel counts, counter width against arm.counter_bits, analogue
+// The device is the board the configuration names: comedi_get_driver_name and
+// comedi_get_board_name against hal.comedi.driver / board (comedi minors follow attach
+// order, so /dev/comedi0 may be the JR3). False with a message naming what was found and
+// what was expected.
+bool checkDaqIdentity(comedi_t* dev, const DaqSettings& settings, std::string* error);
+
+// The board's identity (checkDaqIdentity), then subdevice types, channel counts, each
+// counter's clock_pfi against the board's PFI lines, counter width against arm.counter_bits, analogue
 // ranges (comedi_find_range) and reference support. False with a message naming the
 // device, the signal and the key to change.
 bool resolveDaq(comedi_t* dev, const DaqSettings& settings, ResolvedDaq* out, std::string* error);

@@ -21,6 +21,8 @@ enum ExitCode : int {
 enum class CliCommand {
   kRun,   // armd --config FILE [--check] ...
   kCtl,   // armd ctl [--socket PATH] COMMAND
+  kZero,  // armd zero --config FILE: every output to 0 V, then exit
+  kProbe, // armd probe --config FILE: counters and up/down lines read while turned by hand
   kHelp,
   kVersion,
 };
@@ -35,6 +37,9 @@ struct CliOptions {
   // kCtl
   std::string socket_path = "/tmp/armd-sim.sock";
   std::string ctl_command;
+  // kProbe
+  double probe_seconds = 30.0;
+  double probe_sweep_deg = 90.0;
 };
 
 // Parses argv; returns false with a message for a usage error.
@@ -47,6 +52,10 @@ int runArmd(const CliOptions& options);
 
 // armd ctl: sends one command to a running daemon, prints the reply; the exit code.
 int runControlClient(const CliOptions& options);
+
+// armd zero / armd probe on the configured backend (docs/rig.md); the exit code.
+int runZero(const CliOptions& options);
+int runProbe(const CliOptions& options);
 
 // The whole program behind main(): parse, dispatch, exit code.
 int armdMain(int argc, char** argv);

@@ -13,6 +13,7 @@
 
 #include "armd/runtime/config.hpp"
 #include "armd/runtime/control_cycle.hpp"
+#include "armd/runtime/flight_recorder.hpp"
 #include "armd/runtime/learned_params.hpp"
 #include "armd/runtime/outputs.hpp"
 #include "armd/runtime/plan_report.hpp"
@@ -196,6 +197,15 @@ int execute(RunContext& ctx) {
   // Summarise: the learned parameters first, so that a full disk cannot lose a training.
   const ExitVerdict verdict = judge(outcome, cycle);
   saveLearned(ctx, cycle, verdict, outcome.signal_number, dir);
+  if (verdict.exit_code == kExitHardware || verdict.exit_code == kExitSafety) {
+    // The flight recorder: the last cycles before the fault, every one of them.
+    const std::string ring_error = writeFlightRecorderCsv(dir + "fault_ring.csv", cycle.flightRecorder());
+    if (ring_error.empty()) {
+      spdlog::warn("the last {} cycles before the stop written to {}fault_ring.csv", cycle.flightRecorder().size(), dir);
+    } else {
+      spdlog::error("flight recorder: {}", ring_error);
+    }
+  }
   logs.flush();
   const RunSummaryInputs summary{cfg,        ctx.plan,   ctx.backend->truth(), ctx.backend->name(),
                                  cycle,      logs,       queues.dropped(),     outcome,

@@ -5,7 +5,11 @@
 #ifdef ARMD_HAVE_COMEDI
 #include "comedi/comedi_backend.hpp"
 #include "comedi/comedi_settings.hpp"
+#include "comedi/rig_tools.hpp"
 #endif
+#include <spdlog/spdlog.h>
+
+#include "signals.hpp"
 
 namespace armd {
 
@@ -29,6 +33,10 @@ class SimulatedArm final : public Backend {
     return std::make_unique<sim::SimBackend>(settings_);
   }
   const PlantTruth* truth() const override { return &truth_; }
+  bool zeroOutputs(std::vector<std::string>* lines, std::string* /*error*/) const override {
+    lines->push_back("hal.backend sim: the simulated arm has no outputs to zero");
+    return true;
+  }
 
  private:
   sim::SimSettings settings_;
@@ -53,10 +61,37 @@ class ComediRig final : public Backend {
   }
   std::unique_ptr<Hal> open(std::string* error) const override { return comedi::openComediHal(settings_, error); }
   const PlantTruth* truth() const override { return nullptr; }
+  bool zeroOutputs(std::vector<std::string>* lines, std::string* error) const override {
+    return comedi::zeroAllOutputs(settings_, lines, error);
+  }
+  int probe(const Config& cfg, double seconds, double sweep_deg, std::vector<std::string>* lines) const override;
 
  private:
   comedi::ComediSettings settings_;
 };
+
+void printProbeLine(const std::string& line) { spdlog::info("{}", line); }
+bool probeInterrupted() { return pendingSignal() != 0; }
+
+int ComediRig::probe(const Config& cfg, double seconds, double sweep_deg, std::vector<std::string>* lines) const {
+  comedi::ProbeSettings probe;
+  probe.duration_s = seconds;
+  probe.sweep_deg = sweep_deg;
+  for (int i = 0; i < kJoints; ++i) probe.rad_per_count[i] = cfg.arm.drive[i].radPerCount();
+  comedi::JointProbeResult results[kJoints];
+  std::string error;
+  if (!comedi::probeJoints(settings_, probe, comedi::realSystemCalls(), results, &printProbeLine, &probeInterrupted,
+                           &error)) {
+    lines->push_back(error);
+    return 3;
+  }
+  bool plausible = true;
+  for (const comedi::JointProbeResult& r : results) {
+    for (const std::string& v : r.verdict) lines->push_back(v);
+    plausible = plausible && r.moved && r.direction_ok && r.scale_ok;
+  }
+  return plausible ? 0 : 3;
+}
 #endif
 
 }  // namespace

@@ -36,6 +36,15 @@ class Backend {
 
   // The plant's truth when the plant is simulated, nullptr on the rig.
   virtual const PlantTruth* truth() const = 0;
+
+  // armd zero: every output to 0 V. False with a message naming the device.
+  virtual bool zeroOutputs(std::vector<std::string>* lines, std::string* error) const = 0;
+  // armd probe (the rig only): the report lines; returns the exit code.
+  virtual int probe(const Config& /*cfg*/, double /*seconds*/, double /*sweep_deg*/,
+                    std::vector<std::string>* lines) const {
+    lines->push_back("armd probe reads the rig's counters: it needs hal.backend: comedi");
+    return 2;
+  }
 };
 
 // Reads the section of `hal.backend` (and validates the others present), and sets

@@ -13,6 +13,8 @@ namespace {
 struct Parser {
   CLI::App app{"armd: real-time controller for the pitch-roll arm", "armd"};
   CLI::App* ctl = nullptr;
+  CLI::App* zero = nullptr;
+  CLI::App* probe = nullptr;
   bool version = false;
 
   explicit Parser(CliOptions* o) {
@@ -36,6 +38,26 @@ struct Parser {
         ->capture_default_str();
     ctl->add_option("command", o->ctl_command, "status | hold | retrain | estimate | save-params | stop")
         ->required();
+    zero = app.add_subcommand("zero",
+                              "write 0 V to every analogue output of the configured board (and the heartbeat line "
+                              "low), then exit; for the operator and ExecStopPost= in tools/armd.service");
+    zero->add_option("--config", o->config_path, "the configuration naming the board (hal.comedi)")
+        ->type_name("FILE")
+        ->required();
+    zero->add_option("--set", o->overrides, "override one configuration value (repeatable)")->type_name("K=V");
+    probe = app.add_subcommand("probe",
+                               "with the drives OFF: read the counters and up/down lines while you turn each joint by "
+                               "hand about --sweep-deg in +q and back; says whether direction and counts per radian "
+                               "are plausible");
+    probe->add_option("--config", o->config_path, "the rig configuration (hal.comedi, arm.*)")
+        ->type_name("FILE")
+        ->required();
+    probe->add_option("--set", o->overrides, "override one configuration value (repeatable)")->type_name("K=V");
+    probe->add_option("--seconds", o->probe_seconds, "how long to read")->capture_default_str()->check(
+        CLI::Range(1.0, 3600.0));
+    probe->add_option("--sweep-deg", o->probe_sweep_deg, "how far you turn each joint")
+        ->capture_default_str()
+        ->check(CLI::Range(10.0, 360.0));
     app.require_subcommand(0, 1);
     app.footer(
         "exit codes: 0 completed, 1 internal error, 2 usage/config error, 3 hardware error,\n"
@@ -72,6 +94,14 @@ bool parseCommandLine(int argc, char** argv, CliOptions* o, std::string* error) 
     o->command = CliCommand::kCtl;
     return true;
   }
+  if (p.zero->parsed()) {
+    o->command = CliCommand::kZero;
+    return true;
+  }
+  if (p.probe->parsed()) {
+    o->command = CliCommand::kProbe;
+    return true;
+  }
   if (o->config_path.empty()) {
     *error = "no configuration given: use --config FILE";
     return false;
@@ -100,6 +130,8 @@ int armdMain(int argc, char** argv) {
     case CliCommand::kHelp: std::fputs(usageText().c_str(), stdout); return kExitCompleted;
     case CliCommand::kVersion: std::printf("armd %s\n", ARMD_VERSION); return kExitCompleted;
     case CliCommand::kCtl: return runControlClient(options);
+    case CliCommand::kZero: return runZero(options);
+    case CliCommand::kProbe: return runProbe(options);
     case CliCommand::kRun: break;
   }
   return runArmd(options);

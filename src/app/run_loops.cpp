@@ -5,12 +5,14 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <fstream>
 #include <thread>
 #include <vector>
 
 #include "armd/app.hpp"
 #include "operator_commands.hpp"
+#include "summary.hpp"
 #include "signals.hpp"
 
 namespace armd {
@@ -48,6 +50,9 @@ RunOutcome VirtualClockRun::run(const std::string& backend_name, const std::stri
       }
     }
   }
+  // The cycle's deadline check on the sample clock (a stalled read or an overrun).
+  out.deadline_stop = out.status == CycleStatus::kSafetyStop && (cycle_.stats().faults & kFaultDeadline) != 0;
+  if (out.deadline_stop) out.stop_detail = "deadline policy: " + faultText(cycle_.stats());
   return out;
 }
 
@@ -151,7 +156,11 @@ RunOutcome RealtimeRun::run(const std::string& log_dir) {
   rss_.sample();
   out.status = loop_.result().status;
   out.deadline_stop = loop_.result().deadline_stop;
-  if (out.deadline_stop) out.stop_detail = "deadline policy: wake-up latency beyond realtime limits";
+  if (out.deadline_stop) {
+    char worst[64];
+    std::snprintf(worst, sizeof worst, " (worst lateness %.0f us)", loop_.result().worst_lateness_us);
+    out.stop_detail = std::string("deadline policy: ") + loop_.result().deadline_what + worst;
+  }
   if (cycle_.stopRequested()) out.stop_detail = "operator stop";
   return out;
 }

@@ -19,16 +19,23 @@ Hal* volatile g_emergency_hal = nullptr;
 
 extern "C" void onStopSignal(int sig) { g_signal = sig; }
 
+// Runs on the alternate signal stack (a stack overflow leaves no room on the thread's own).
+// The flag first: a control thread still between computing and writing its command then
+// writes zero too (hal.hpp), whatever this handler interrupted.
 extern "C" void onFatalSignal(int sig) {
+  blockOutputs();
   if (Hal* hal = g_emergency_hal) hal->writeZero();  // best effort: the outputs must not stay on
   std::signal(sig, SIG_DFL);
   std::raise(sig);
 }
 
 void onTerminate() {
+  blockOutputs();
   if (Hal* hal = g_emergency_hal) hal->writeZero();
   std::abort();
 }
+
+alignas(16) unsigned char g_main_signal_stack[kSignalStackBytes];
 
 constexpr int kStopSignals[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT};
 
@@ -38,7 +45,12 @@ void installSignalHandlers() {
   g_signal = 0;
   for (int sig : kStopSignals) std::signal(sig, onStopSignal);
   std::signal(SIGPIPE, SIG_IGN);
-  for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) std::signal(sig, onFatalSignal);
+  useAlternateSignalStack(g_main_signal_stack, sizeof g_main_signal_stack);
+  struct sigaction fatal{};
+  fatal.sa_handler = onFatalSignal;
+  fatal.sa_flags = SA_ONSTACK;  // every thread with an alternate stack handles it there
+  sigemptyset(&fatal.sa_mask);
+  for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) sigaction(sig, &fatal, nullptr);
   std::set_terminate(onTerminate);
 }
 

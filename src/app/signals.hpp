@@ -8,8 +8,11 @@ namespace armd {
 class Hal;
 
 // SIGINT, SIGTERM, SIGHUP, SIGQUIT request a safe stop (pendingSignal() tells which);
-// SIGPIPE is ignored; SIGSEGV/SIGBUS/SIGFPE/SIGILL/SIGABRT and std::terminate write zero
-// volts through the emergency HAL before the process dies.
+// SIGPIPE is ignored; SIGSEGV/SIGBUS/SIGFPE/SIGILL/SIGABRT and std::terminate block every
+// later output (blockOutputs(), hal.hpp) and write zero volts through the emergency HAL
+// before the process dies. The fatal handler runs on an alternate signal stack: the
+// calling (main) thread's is set up here, the control thread sets up its own
+// (RealtimeLoop), so a stack overflow still zeroes the outputs.
 void installSignalHandlers();
 
 // The stop signal received since installSignalHandlers(), or 0.

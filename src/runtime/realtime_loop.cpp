@@ -1,6 +1,7 @@
 #include "armd/runtime/realtime_loop.hpp"
 
 #include <sched.h>
+#include <signal.h>
 #include <sys/mman.h>
 #include <sys/resource.h>
 #include <fcntl.h>
@@ -56,6 +57,14 @@ bool hasEffectiveCapability(int capability) {
 }
 
 void* probeThread(void*) { return nullptr; }
+
+bool useAlternateSignalStack(void* buffer, std::size_t bytes) noexcept {
+  stack_t ss{};
+  ss.ss_sp = buffer;
+  ss.ss_size = bytes;
+  ss.ss_flags = 0;
+  return sigaltstack(&ss, nullptr) == 0;
+}
 
 std::string probeMemoryLock() {
   // With MCL_FUTURE and a small RLIMIT_MEMLOCK, mlockall succeeds but later allocations
@@ -113,7 +122,12 @@ std::string lockAllMemory() {
 
 RealtimeLoop::RealtimeLoop(const RealtimeSettings& settings, double rate_hz, ControlCycle& cycle,
                            SpscQueue<OperatorCommand>& commands, SpscQueue<StatusRecord>& status)
-    : settings_(settings), period_ns_(1e9 / rate_hz), cycle_(cycle), commands_(commands), status_(status) {}
+    : settings_(settings),
+      period_ns_(1e9 / rate_hz),
+      cycle_(cycle),
+      commands_(commands),
+      status_(status),
+      signal_stack_(kSignalStackBytes) {}
 
 RealtimeLoop::~RealtimeLoop() {
   requestStop();
@@ -173,6 +187,7 @@ void* RealtimeLoop::threadMain(void* self) {
 }
 
 void RealtimeLoop::run() noexcept {
+  useAlternateSignalStack(signal_stack_.data(), signal_stack_.size());  // the fatal handler's (signals.hpp)
   prefaultStack(settings_.stack_prefault_kib);
   const long period_ns = static_cast<long>(std::llround(period_ns_));
   const double period_us = period_ns_ / 1000.0;

@@ -20,6 +20,7 @@ add_executable(armd_comedi_tests
   test_jr3.cpp
   test_conversion_contract.cpp
   test_comedi_training.cpp
+  test_rig_tools.cpp
 )
 target_link_libraries(armd_comedi_tests PRIVATE armd_comedi armd_sim GTest::gtest GTest::gtest_main)
 target_compile_definitions(armd_comedi_tests PRIVATE ARMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -96,6 +96,13 @@ class FakeDevice {
   FakeCounter counter[16];
   std::uint64_t wait_ns_total = 0;
 
+  // DIO subdevices (as ni_mio_common's DIO port: every line an input until configured):
+  // per subdevice the output mask, the level of every line (inputs: what is on the pin),
+  // and per line the transitions the outputs made.
+  unsigned dio_output_mask[16] = {};
+  unsigned dio_level[16] = {};
+  std::uint64_t dio_transitions[16][32] = {};
+
   // JR3 state (jr3_pci): sensor k is subdevice k.
   FakeJr3Sensor jr3[4];
 
@@ -144,6 +151,7 @@ FakeJr3Module& jr3Module();
 
 double virtualTimeS();
 void setVirtualTimeS(double t_s);
+void setSleepHook(void (*hook)(double t_s));  // called after every sleep with the new time (nullptr: none)
 SystemCalls fakeSystemCalls();  // fake /dev/jr3 and the virtual clock; sleep advances it
 
 }  // namespace armd::comedi::fake

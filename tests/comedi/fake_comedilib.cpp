@@ -291,6 +291,29 @@ int execute(comedi_t* it, const comedi_insn& insn) {
     case COMEDI_SUBD_CALIB:
       if (insn.insn != INSN_WRITE) return -EINVAL;
       return 0;
+    case COMEDI_SUBD_DIO: {
+      unsigned& level = d.dio_level[insn.subdev];
+      const unsigned outputs = d.dio_output_mask[insn.subdev];
+      auto set = [&](unsigned mask, unsigned bits) {
+        const unsigned change = (level ^ bits) & mask & outputs;  // inputs ignore writes, as the driver
+        for (unsigned c = 0; c < 32; ++c)
+          if (change & (1u << c)) ++d.dio_transitions[insn.subdev][c];
+        level ^= change;
+      };
+      if (insn.insn == INSN_BITS) {  // data[0] mask, data[1] bits; returns the levels in data[1]
+        if (insn.n != 2 || CR_CHAN(insn.chanspec) != 0) return -EINVAL;
+        set(insn.data[0], insn.data[1]);
+        insn.data[1] = level;
+        return 0;
+      }
+      if (insn.insn == INSN_READ) {
+        for (unsigned k = 0; k < insn.n; ++k) insn.data[k] = (level >> chan) & 1u;
+        return 0;
+      }
+      if (insn.insn != INSN_WRITE) return -EINVAL;
+      for (unsigned k = 0; k < insn.n; ++k) set(1u << chan, insn.data[k] ? 1u << chan : 0u);
+      return 0;
+    }
     default:
       return -EINVAL;
   }
@@ -426,6 +449,41 @@ int comedi_do_insnlist(comedi_t* it, comedi_insnlist* il) {
   }
   ++d.insnlists;
   return result;
+}
+
+int comedi_dio_config(comedi_t* it, unsigned int s, unsigned int chan, unsigned int dir) {
+  const FakeSubdevice* x = sub(it, s);
+  if (!x || s >= 16 || x->type != COMEDI_SUBD_DIO || chan >= static_cast<unsigned>(x->n_channels)) return fail(EINVAL);
+  if (it->device->lock_owner[s] && it->device->lock_owner[s] != it) return fail(EACCES);
+  unsigned& mask = it->device->dio_output_mask[s];
+  mask = dir == COMEDI_OUTPUT ? mask | (1u << chan) : mask & ~(1u << chan);
+  return 1;
+}
+
+int comedi_dio_read(comedi_t* it, unsigned int s, unsigned int chan, unsigned int* bit) {
+  comedi_insn insn{};
+  lsampl_t data = 0;
+  insn.insn = INSN_READ;
+  insn.n = 1;
+  insn.data = &data;
+  insn.subdev = s;
+  insn.chanspec = CR_PACK(chan, 0, 0);
+  const int r = execute(it, insn);
+  if (r < 0) return fail(-r);
+  *bit = data;
+  return 1;
+}
+
+int comedi_dio_write(comedi_t* it, unsigned int s, unsigned int chan, unsigned int bit) {
+  comedi_insn insn{};
+  lsampl_t data = bit ? 1 : 0;
+  insn.insn = INSN_WRITE;
+  insn.n = 1;
+  insn.data = &data;
+  insn.subdev = s;
+  insn.chanspec = CR_PACK(chan, 0, 0);
+  const int r = execute(it, insn);
+  return r < 0 ? fail(-r) : 1;
 }
 
 int comedi_lock(comedi_t* it, unsigned int s) {

@@ -99,9 +99,12 @@ int fakeIoctl(int fd, unsigned long request, void* arg) {
   return 0;  // reset
 }
 
+void (*g_sleep_hook)(double) = nullptr;
+
 double fakeMonotonicS() { return g_time_s; }
 void fakeSleepS(double seconds) {
   if (seconds > 0.0) g_time_s += seconds;
+  if (g_sleep_hook) g_sleep_hook(g_time_s);
 }
 
 }  // namespace
@@ -113,6 +116,7 @@ FakeJr3Module& jr3Module() {
 
 double virtualTimeS() { return g_time_s; }
 void setVirtualTimeS(double t_s) { g_time_s = t_s; }
+void setSleepHook(void (*hook)(double t_s)) { g_sleep_hook = hook; }
 
 SystemCalls fakeSystemCalls() {
   SystemCalls s;

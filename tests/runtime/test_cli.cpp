@@ -3,10 +3,13 @@
 #include <yaml-cpp/yaml.h>
 
 #include <csignal>
+#include <sstream>
 #include <thread>
+#include <vector>
 
 #include "../support/test_util.hpp"
 #include "armd/runtime/command_server.hpp"
+#include "armd/runtime/control_cycle.hpp"
 
 namespace armd {
 namespace {
@@ -466,6 +469,89 @@ TEST(CliRealtime, DeadlinePolicyStopsSafely) {
   EXPECT_EQ(s["exit_reason"].as<std::string>(), "deadline");
   EXPECT_GE(s["timing"]["deadline_misses"].as<int>(), 1);
   EXPECT_TRUE(exists(dir / "learned_params_at_fault.yaml"));
+}
+
+// The rows of fault_ring.csv: the header's columns by name, then the values.
+struct FaultRing {
+  std::vector<std::string> columns;
+  std::vector<std::vector<std::string>> rows;
+  std::string at(std::size_t row, const std::string& column) const {
+    for (std::size_t c = 0; c < columns.size(); ++c)
+      if (columns[c] == column) return rows[row][c];
+    return "?";
+  }
+};
+
+FaultRing readFaultRing(const std::string& path) {
+  FaultRing ring;
+  std::istringstream in(readFile(path));
+  auto split = [](const std::string& line) {
+    std::vector<std::string> out;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) out.push_back(cell);
+    return out;
+  };
+  std::string line;
+  if (std::getline(in, line)) ring.columns = split(line);
+  while (std::getline(in, line)) ring.rows.push_back(split(line));
+  return ring;
+}
+
+// The acceptance check of issue 10: a 30 ms stall in the HAL read at t = 3 s is a deadline
+// stop on that very cycle, on the real-time daemon and on the virtual clock; the outputs go
+// to zero and the stall is in fault_ring.csv.
+void expectStallStop(const std::string& config, const std::string& extra) {
+  TempDir dir;
+  const auto r = runArmdBinary("--config " + config + " --log-dir " + dir.path() +
+                               " --set 'sim.faults=[{type: stall, time_s: 3, duration_s: 0.03}]'" + extra);
+  EXPECT_EQ(r.exit_code, 4) << r.output;
+  EXPECT_NE(r.output.find("safety stop at t = 3.0"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("deadline policy: sample interval beyond one period plus realtime.hard_limit_us"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("outputs at zero volts"), std::string::npos) << r.output;
+  const YAML::Node s = summaryOf(dir.path());
+  EXPECT_EQ(s["exit_reason"].as<std::string>(), "deadline");
+  const FaultRing ring = readFaultRing(dir / "fault_ring.csv");
+  ASSERT_EQ(ring.rows.size(), 6000u) << "2 s at 3 kHz";
+  const std::size_t last = ring.rows.size() - 1;
+  EXPECT_NEAR(std::stod(ring.at(last, "dt1_s")), 0.03 + 1.0 / 3000, 1e-9);  // the stall
+  EXPECT_NEAR(std::stod(ring.at(last, "t_s")), 3.03, 1e-3);
+  EXPECT_EQ(ring.at(last, "output_written"), "0");                       // nothing computed from it
+  EXPECT_EQ(std::stoul(ring.at(last, "fault_flags")) & kFaultDeadline, kFaultDeadline);
+  EXPECT_NEAR(std::stod(ring.at(last - 1, "dt1_s")), 1.0 / 3000, 1e-9);  // the cycle before: on time
+  EXPECT_EQ(ring.at(last - 1, "output_written"), "1");
+  EXPECT_TRUE(exists(dir / "learned_params_at_fault.yaml"));
+}
+
+TEST(CliRigTools, ZeroAndProbeNeedAConfigAndSayWhatTheyCannotDo) {
+  EXPECT_EQ(runArmdBinary("zero").exit_code, 2);
+  EXPECT_EQ(runArmdBinary("probe").exit_code, 2);
+  const auto sim_zero = runArmdBinary("zero --config config/sim_train.yaml");
+  EXPECT_EQ(sim_zero.exit_code, 0) << sim_zero.output;
+  EXPECT_NE(sim_zero.output.find("no outputs to zero"), std::string::npos) << sim_zero.output;
+  const auto sim_probe = runArmdBinary("probe --config config/sim_train.yaml --seconds 1");
+  EXPECT_EQ(sim_probe.exit_code, 2) << sim_probe.output;
+  EXPECT_NE(sim_probe.output.find("needs hal.backend: comedi"), std::string::npos) << sim_probe.output;
+#ifdef ARMD_HAVE_COMEDI_BINARY
+  if (!exists("/dev/comedi0")) {
+    const auto rig_zero = runArmdBinary("zero --config config/train.yaml");
+    EXPECT_EQ(rig_zero.exit_code, 3) << rig_zero.output;
+    EXPECT_NE(rig_zero.output.find("/dev/comedi0"), std::string::npos) << rig_zero.output;
+  }
+#endif
+}
+
+TEST(CliDeadline, StallOnTheVirtualClockIsADeadlineStopWithTheStallInTheFlightRecorder) {
+  expectStallStop("config/sim_train.yaml", "");
+}
+
+TEST(CliDeadline, StallOnTheRealTimeDaemonIsADeadlineStopWithTheStallInTheFlightRecorder) {
+  // sim_realtime.yaml's limits except a 20 ms hard limit: its shipped 50 ms is set for
+  // this VM's 15-28 ms wake-up tails (docs/config.md).
+  TempDir sock;
+  expectStallStop("config/sim_realtime.yaml",
+                  " --set realtime.hard_limit_us=20000 --set realtime.socket=" + sock / "s.sock");
 }
 
 }  // namespace

@@ -8,6 +8,8 @@
 #pragma once
 
 #include <array>
+#include <atomic>
+#include <cstddef>
 #include <cstdint>
 
 #include "armd/core/fts_processing.hpp"
@@ -30,6 +32,20 @@ struct RawInputs {
   bool fts_valid = false;                        // a force/torque sensor reading is present
   Wrench fts_raw;                                // sensor frame, as the sensor reports it
 };
+
+// Once the fatal-signal handler has zeroed the outputs it sets this flag, and no backend
+// writes anything but zero volts again: a control thread that was between computing and
+// writing its command cannot put it back (lock-free, async-signal-safe).
+inline std::atomic<bool> g_outputs_blocked{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
+inline void blockOutputs() noexcept { g_outputs_blocked.store(true, std::memory_order_seq_cst); }
+inline bool outputsBlocked() noexcept { return g_outputs_blocked.load(std::memory_order_seq_cst); }
+
+// An alternate signal stack for the calling thread (sigaltstack), so that a fatal-signal
+// handler installed with SA_ONSTACK can run after a stack overflow. Returns false if the
+// kernel refused it.
+constexpr std::size_t kSignalStackBytes = 64 * 1024;
+bool useAlternateSignalStack(void* buffer, std::size_t bytes) noexcept;
 
 class Hal {
  public:

@@ -87,6 +87,7 @@ class RealtimeLoop {
   TimingHistogram wakeup_us_{0.5, 50000.0};
   TimingHistogram compute_us_{0.05, 5000.0};
   DeadlinePolicy deadlines_;
+  std::vector<unsigned char> signal_stack_;  // the control thread's alternate signal stack
   std::atomic<bool> stop_{false};
   std::atomic<bool> finished_{false};
   RealtimeResult result_;
