@@ -42,6 +42,7 @@ add_library(armd_core STATIC
   src/core/force_estimation.cpp
   src/core/fts_processing.cpp
   src/core/admittance.cpp
+  src/core/pitch_roll_bodies.cpp
 )
 target_include_directories(armd_core PUBLIC include)
 target_link_libraries(armd_core PUBLIC Eigen3::Eigen)
@@ -76,6 +77,17 @@ if(ARMD_WITH_COMEDI AND EXISTS ${PROJECT_SOURCE_DIR}/drivers/comedi/CMakeLists.t
   add_subdirectory(drivers/comedi)
 endif()
 
+# The MuJoCo plant (hal.backend: mujoco): drivers/mujoco, when libmujoco-dev is installed.
+option(ARMD_WITH_MUJOCO "Build the MuJoCo plant backend (needs libmujoco-dev)" ON)
+if(ARMD_WITH_MUJOCO)
+  find_package(mujoco QUIET)
+  if(mujoco_FOUND)
+    add_subdirectory(drivers/mujoco)
+  else()
+    message(STATUS "libmujoco-dev not found: building without hal.backend mujoco")
+  endif()
+endif()
+
 # --- app: the whole program behind main(), also driven by the integration tests. ---
 add_library(armd_app STATIC
   src/app/app.cpp
@@ -92,6 +104,10 @@ target_link_libraries(armd_app PUBLIC armd_runtime armd_sim PRIVATE nlohmann_jso
 if(TARGET armd_comedi_real)
   target_link_libraries(armd_app PUBLIC armd_comedi_real)
   target_compile_definitions(armd_app PRIVATE ARMD_HAVE_COMEDI)
+endif()
+if(TARGET armd_mujoco)
+  target_link_libraries(armd_app PUBLIC armd_mujoco)
+  target_compile_definitions(armd_app PRIVATE ARMD_HAVE_MUJOCO)
 endif()
 
 add_executable(armd src/main.cpp)

@@ -60,3 +60,16 @@ endif()
 if(ARMD_WITH_COMEDI AND EXISTS ${PROJECT_SOURCE_DIR}/tests/comedi/CMakeLists.txt)
   add_subdirectory(${PROJECT_SOURCE_DIR}/tests/comedi ${CMAKE_CURRENT_BINARY_DIR}/comedi)
 endif()
+
+# The MuJoCo plant (issue 12): armd's model against MuJoCo's, the backend, when built.
+if(TARGET armd_mujoco)
+  add_executable(armd_mujoco_tests mujoco/test_mujoco_model.cpp mujoco/test_mujoco_backend.cpp
+    mujoco/test_mujoco_cli.cpp)
+  target_link_libraries(armd_mujoco_tests PRIVATE armd_app GTest::gtest GTest::gtest_main)
+  target_compile_definitions(armd_mujoco_tests PRIVATE
+    ARMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ARMD_BINARY="$<TARGET_FILE:armd>")
+  add_dependencies(armd_mujoco_tests armd)
+  gtest_discover_tests(armd_mujoco_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  target_sources(armd_alloc_tests PRIVATE mujoco/test_mujoco_no_allocation.cpp)
+  target_include_directories(armd_alloc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/runtime)
+endif()

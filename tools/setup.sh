@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake pkg-config libeigen3-dev libyaml-cpp-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libcli11-dev
-          libgtest-dev libgmock-dev libbenchmark-dev libcomedi-dev python3 python3-numpy python3-pandas
+          libgtest-dev libgmock-dev libbenchmark-dev libcomedi-dev libmujoco-dev python3 python3-numpy python3-pandas
           python3-matplotlib python3-yaml)
 missing=()
 for p in "${packages[@]}"; do

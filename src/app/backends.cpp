@@ -2,6 +2,9 @@
 
 #include "sim/sim_backend.hpp"
 #include "sim/sim_config.hpp"
+#ifdef ARMD_HAVE_MUJOCO
+#include "mujoco/mujoco_config.hpp"
+#endif
 #ifdef ARMD_HAVE_COMEDI
 #include "comedi/comedi_backend.hpp"
 #include "comedi/comedi_settings.hpp"
@@ -35,6 +38,47 @@ class SimulatedArm final : public Backend {
   PlantTruth truth_;
 };
 
+#ifdef ARMD_HAVE_MUJOCO
+// hal.backend mujoco: the arm of mujoco.model, stepped by MuJoCo; its truth from the model.
+class MujocoArm final : public Backend {
+ public:
+  MujocoArm(const mujoco::MujocoPlant& plant, const ControllerSettings& controller) : settings_(plant.settings) {
+    const mujoco::ArmLayout& arm = plant.layout;
+    truth_.a_true = arm.parameters.a;
+    for (int i = 0; i < kJoints; ++i) {
+      // MuJoCo's frictionloss is a (regularised) Coulomb step: fc sign(v) + b v, scored
+      // outside the band where the RBF lattice smears the step, |v| < 3/h (docs/mujoco.md).
+      sim::FrictionModel& f = truth_.friction[i];
+      f.kind = sim::FrictionModel::Kind::kStribeck;
+      f.coulomb_nm = f.static_nm = arm.frictionloss_nm[i];
+      f.viscous_nm_s_rad = arm.damping_nm_s_rad[i];
+      f.smoothing_velocity_rad_s = 1e-4;
+      truth_.dry_friction_band_rad_s[i] = arm.frictionloss_nm[i] > 0.0 ? kDryFrictionBandNodes / controller.rbf[i].h : 0.0;
+      truth_.torque_constant_ratio[i] = settings_.sensors.true_km_nm_per_a[i] / settings_.sensors.drive[i].km_nm_per_a;
+    }
+    for (const sim::Push& p : settings_.pushes) truth_.pushes.push_back({p.start_s, p.rise_s, p.hold_s});
+    truth_.wall.enabled = settings_.wall.enabled;
+    truth_.wall.point_m = settings_.wall.point_m;
+    truth_.wall.normal = settings_.wall.normal;
+  }
+  const char* name() const override { return "mujoco"; }
+  std::unique_ptr<Hal> open(std::string* error) const override {
+    try {
+      return std::make_unique<mujoco::MujocoBackend>(settings_);
+    } catch (const ConfigError& e) {
+      *error = e.what();
+      return nullptr;
+    }
+  }
+  const PlantTruth* truth() const override { return &truth_; }
+
+ private:
+  static constexpr double kDryFrictionBandNodes = 3.0;
+  mujoco::MujocoSettings settings_;
+  PlantTruth truth_;
+};
+#endif
+
 #ifdef ARMD_HAVE_COMEDI
 class ComediRig final : public Backend {
  public:
@@ -65,6 +109,16 @@ std::unique_ptr<Backend> readBackend(LoadedConfig* loaded) {
   Config& cfg = loaded->config;
   // The sim section is read on every backend: a rig config may not carry one (the
   // reader says so), and the simulated clock setting comes from it.
+  if (cfg.backend == "mujoco") {
+#ifdef ARMD_HAVE_MUJOCO
+    mujoco::MujocoPlant plant = mujoco::readMujocoSettings(mujocoSection(*loaded), simSection(*loaded), cfg);
+    cfg.realtime_clock = plant.settings.sensors.realtime_clock;
+    return std::make_unique<MujocoArm>(plant, cfg.controller);
+#else
+    throw ConfigError(cfg.source_file + ": hal.backend: this armd was built without the mujoco backend "
+                      "(libmujoco-dev not found, or -DARMD_WITH_MUJOCO=OFF)");
+#endif
+  }
   const sim::SimSettings sim_settings = sim::readSimSettings(simSection(*loaded), cfg);
   cfg.realtime_clock = sim_settings.realtime_clock;
   if (cfg.backend == "sim") {

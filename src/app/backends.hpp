@@ -1,5 +1,6 @@
 // The HAL backends, read and opened in one place: `hal.backend: sim` (the simulated arm)
-// and, when built with comedilib, `hal.backend: comedi` (the rig).
+// `hal.backend: mujoco` (the arm in MuJoCo, when built with libmujoco-dev) and, when built
+// with comedilib, `hal.backend: comedi` (the rig).
 #pragma once
 
 #include <memory>
@@ -18,6 +19,7 @@ namespace armd {
 struct PlantTruth {
   Vec9 a_true = Vec9::Zero();                // parameters of the plant
   sim::FrictionModel friction[kJoints];      // the plant's joint friction [N m]
+  double dry_friction_band_rad_s[kJoints] = {0.0, 0.0};  // |v| below: not scored (a step there)
   double torque_constant_ratio[kJoints] = {1.0, 1.0};  // true Km / the controller's Km
   std::vector<PushWindow> pushes;            // scripted pushes
   WallContactSettings wall;                  // the virtual wall, if any

@@ -21,14 +21,16 @@ using Json = nlohmann::ordered_json;  // keys in insertion order; NaN and Inf be
 std::vector<double> toVector(const Vec9& v) { return std::vector<double>(v.data(), v.data() + kParams); }
 std::vector<double> axes(const double v[3]) { return {v[0], v[1], v[2]}; }
 
-// Max |learned - true| over [lo, hi] as a percentage of max |true| there.
+// Max |learned - true| over [lo, hi] as a percentage of max |true| there, leaving out
+// |v| < band (a plant with a dry-friction step there).
 double frictionErrorPctOfPeak(const AdaptiveController& c, int joint, const sim::FrictionModel& truth, double lo,
-                              double hi) {
+                              double hi, double band) {
   if (!(hi > lo)) return std::nan("");
   double peak = 0.0, worst = 0.0;
   const int n = 2000;
   for (int k = 0; k <= n; ++k) {
     const double v = lo + (hi - lo) * k / n;
+    if (std::abs(v) < band) continue;
     const double f = truth.velocityTorque(v);
     peak = std::max(peak, std::abs(f));
     worst = std::max(worst, std::abs(c.learnedFriction(joint, v) - f));
@@ -58,7 +60,8 @@ ModelScores modelScores(const RunSummaryInputs& in) {
     s.velocity_lo.push_back(lo);
     s.velocity_hi.push_back(hi);
     s.friction_error_pct.push_back(
-        in.truth ? frictionErrorPctOfPeak(in.cycle.controller(), i, in.truth->friction[i], lo, hi) : std::nan(""));
+        in.truth ? frictionErrorPctOfPeak(in.cycle.controller(), i, in.truth->friction[i], lo, hi,
+                                         in.truth->dry_friction_band_rad_s[i]) : std::nan(""));
   }
   return s;
 }

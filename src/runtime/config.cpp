@@ -424,7 +424,8 @@ void loadConfig(const std::string& path, const std::vector<std::string>& overrid
   safety.finish();
 
   const YamlSection hal = top.section("hal");
-  cfg.backend = hal.choice("backend", cfg.backend, {"sim", "comedi"});
+  cfg.backend = hal.choice("backend", cfg.backend, {"sim", "comedi", "mujoco"});
+  const bool simulated = cfg.backend == "sim" || cfg.backend == "mujoco";  // the arm's truth is known
   hal.raw("comedi");
   hal.raw("jr3");
   hal.finish();
@@ -433,15 +434,21 @@ void loadConfig(const std::string& path, const std::vector<std::string>& overrid
     out->jr3_node = out->root["hal"]["jr3"];
   }
 
-  if (cfg.backend != "sim" && cfg.estimator.enabled && cfg.estimator.reference == ForceReference::kSimTruth) {
+  if (!simulated && cfg.estimator.enabled && cfg.estimator.reference == ForceReference::kSimTruth) {
     throw ConfigError(path + ": estimator.reference: 'sim_truth' exists only in simulation; use sensor or none");
   }
-  if (cfg.backend != "sim" && out->root["sim"] && !out->root["sim"].IsNull()) {
+  if (!simulated && out->root["sim"] && !out->root["sim"].IsNull()) {
     throw ConfigError(path + ":" + std::to_string(out->root["sim"].Mark().line + 1) +
                       ": sim: a simulation section in a configuration for hal.backend " + cfg.backend);
   }
   top.raw("sim");
   out->sim_node = out->root["sim"];
+  if (cfg.backend != "mujoco" && out->root["mujoco"] && !out->root["mujoco"].IsNull()) {
+    throw ConfigError(path + ":" + std::to_string(out->root["mujoco"].Mark().line + 1) +
+                      ": mujoco: a MuJoCo section in a configuration for hal.backend " + cfg.backend);
+  }
+  top.raw("mujoco");
+  out->mujoco_node = out->root["mujoco"];
   top.finish();
 
 }
@@ -458,6 +465,11 @@ YamlSection halSubsection(LoadedConfig& loaded, const char* key, YAML::Node node
 
 YamlSection comediSection(LoadedConfig& loaded) { return halSubsection(loaded, "comedi", loaded.comedi_node); }
 YamlSection jr3Section(LoadedConfig& loaded) { return halSubsection(loaded, "jr3", loaded.jr3_node); }
+
+YamlSection mujocoSection(LoadedConfig& loaded) {
+  if (!loaded.source.effective["mujoco"].IsMap()) loaded.source.effective["mujoco"] = YAML::Node(YAML::NodeType::Map);
+  return YamlSection(loaded.source, loaded.mujoco_node, "mujoco", loaded.source.effective["mujoco"]);
+}
 
 YamlSection simSection(LoadedConfig& loaded) {
   YAML::Node eff = loaded.source.effective["sim"];

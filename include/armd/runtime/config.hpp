@@ -132,6 +132,7 @@ struct LoadedConfig {
   YAML::Node sim_node;     // the `sim` section, parsed by the simulated backend
   YAML::Node comedi_node;  // `hal.comedi`, parsed by the Comedi backend
   YAML::Node jr3_node;     // `hal.jr3`, parsed by the JR3 backend
+  YAML::Node mujoco_node;  // `mujoco`, parsed by the MuJoCo backend
 };
 
 // Reads the file, applies the --set overrides, validates everything but the backend
@@ -141,6 +142,7 @@ void loadConfig(const std::string& path, const std::vector<std::string>& overrid
 
 YamlSection simSection(LoadedConfig& loaded);
 YamlSection comediSection(LoadedConfig& loaded);  // "hal.comedi"
+YamlSection mujocoSection(LoadedConfig& loaded);  // "mujoco"
 YamlSection jr3Section(LoadedConfig& loaded);     // "hal.jr3"
 
 std::string dofName(DofMode mode);

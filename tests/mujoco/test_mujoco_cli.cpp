@@ -1,0 +1,64 @@
+// The shipped MuJoCo configurations through the armd program (issue 12): training, the
+// stationary force-estimation test and the wall, scored by summary.json against the
+// model's truth; and a broken model file refused before anything moves.
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+
+#include "../support/test_util.hpp"
+
+namespace armd {
+namespace {
+
+using test::runArmdBinary;
+using test::TempDir;
+
+YAML::Node summaryOf(const std::string& dir) { return YAML::LoadFile(dir + "/summary.json"); }
+
+// 600 s of training on MuJoCo, then the seven standard pushes at q = [0, -pi].
+TEST(CliMujoco, TrainingAndStationaryEstimateMeetTheIssue) {
+  TempDir dir;
+  const auto r = runArmdBinary("--config config/mujoco_estimate_stationary.yaml --log-dir " + dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const YAML::Node s = summaryOf(dir.path());
+  EXPECT_EQ(s["backend"].as<std::string>(), "mujoco");
+  EXPECT_NEAR(s["a_true"][0].as<double>(), 1.0244454, 1e-9);  // the model's truth, not
+  for (const char* k : {"a1", "a3", "a8", "a9"}) {
+    EXPECT_LE(std::abs(s["significant_error_pct"][k].as<double>()), 5.0) << k;
+  }
+  for (int i = 0; i < 2; ++i) EXPECT_LE(s["friction_error_pct_of_peak"][i].as<double>(), 5.0) << "joint " << i + 1;
+  const YAML::Node f = s["force_estimate"];
+  ASSERT_EQ(f["reference"].as<std::string>(), "sim_truth");  // the push as (3-6) projects it
+  EXPECT_GT(f["main"]["samples"].as<int>() - f["main"]["zero_force_samples"].as<int>(), 10000);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_LE(f["main"]["rms_n"][k].as<double>(), 0.6) << "axis " << k;
+    EXPECT_LE(f["main"]["max_n"][k].as<double>(), 5.0) << "axis " << k;
+  }
+}
+
+TEST(CliMujoco, AdmittanceOnTheJr3SettlesAgainstTheMujocoWall) {
+  TempDir dir;
+  const auto r = runArmdBinary("--config config/mujoco_wall.yaml --log-dir " + dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const YAML::Node w = summaryOf(dir.path())["compliance"]["wall"];
+  EXPECT_TRUE(w["contact"].as<bool>());
+  EXPECT_EQ(w["contact_losses"].as<int>(), 0);
+  EXPECT_NEAR(w["expected_force_n"].as<double>(), 4.0, 1e-6);  // k x 2 cm
+  EXPECT_NEAR(w["settled_force_n"].as<double>() / w["expected_force_n"].as<double>(), 1.0, 0.10);
+}
+
+TEST(CliMujoco, BrokenModelIsAConfigErrorNamingTheFileAndMovesNothing) {
+  TempDir dir;
+  test::writeFile(dir / "arm.xml", "<mujoco><worldbody><body name='pitch_link'><joint name='pitch'/>"
+                                   "<geom size='0.1'/></body></worldbody></mujoco>");
+  const auto r = runArmdBinary("--config config/mujoco_train.yaml --set mujoco.model=" + dir / "arm.xml" +
+                               " --log-dir " + dir / "logs");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(dir / "arm.xml"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("mujoco.model"), std::string::npos) << r.output;
+  EXPECT_FALSE(test::exists(dir / "logs"));
+}
+
+}  // namespace
+}  // namespace armd
