@@ -14,6 +14,9 @@
 #include "armd/core/force_estimation.hpp"
 #include "armd/runtime/control_cycle.hpp"
 #include "sim/sim_config.hpp"
+#ifdef ARMD_BENCH_MUJOCO
+#include "mujoco/mujoco_config.hpp"
+#endif
 
 namespace armd {
 namespace {
@@ -145,6 +148,21 @@ void BM_CyclePlantIncluded(benchmark::State& state) {
   });
 }
 BENCHMARK(BM_CyclePlantIncluded);
+
+#ifdef ARMD_BENCH_MUJOCO
+// The training cycle on the MuJoCo plant (config/mujoco_train.yaml's plant and sensor path):
+// 600 s of training at 3 kHz is 1.8e6 of these.
+void BM_CycleMujocoPlantIncluded(benchmark::State& state) {
+  runCycleBenchmark(state, [](LoadedConfig&) {
+    LoadedConfig mj;
+    const std::string src = ARMD_SOURCE_DIR;
+    loadConfig(src + "/config/mujoco_train.yaml", {"mujoco.model=" + src + "/config/mujoco/pitch_roll.xml"}, &mj);
+    const mujoco::MujocoPlant plant = mujoco::readMujocoSettings(mujocoSection(mj), simSection(mj), mj.config);
+    return std::make_unique<mujoco::MujocoBackend>(plant.settings);
+  });
+}
+BENCHMARK(BM_CycleMujocoPlantIncluded);
+#endif
 
 // Both force estimators and their post-processing, as run every cycle.
 void BM_ForceEstimators(benchmark::State& state) {
