@@ -14,6 +14,10 @@ MujocoPlant readMujocoSettings(const YamlSection& mujoco, const YamlSection& sim
                     "mujoco.model");
     }
   }
+  if (sim.section("fts").has("end_effector_weight_n")) {
+    sim.section("fts").fail("end_effector_weight_n",
+                            "the MuJoCo plant's tool weight is the mass beyond site 'jr3' in mujoco.model");
+  }
   const sim::SimSettings shared = sim::readSimSettings(sim, config);
   MujocoPlant out;
   MujocoSettings& s = out.settings;
@@ -47,6 +51,8 @@ MujocoPlant readMujocoSettings(const YamlSection& mujoco, const YamlSection& sim
   if (s.wall.enabled && solimp[0] != solimp[1]) {
     mujoco.fail("model", "geom 'wall' needs a flat impedance (solimp dmin = dmax) for sim.wall.stiffness_n_m to hold");
   }
+  const int jr3_body = model->site_bodyid[out.layout.jr3_site];
+  out.jr3_load_kg = model->body_subtreemass[jr3_body];
   if (s.friction_off) {
     for (int i = 0; i < kJoints; ++i) out.layout.damping_nm_s_rad[i] = out.layout.frictionloss_nm[i] = 0.0;
   }

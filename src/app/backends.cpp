@@ -1,5 +1,7 @@
 #include "backends.hpp"
 
+#include <cstdio>
+
 #include "sim/sim_backend.hpp"
 #include "sim/sim_config.hpp"
 #ifdef ARMD_HAVE_MUJOCO
@@ -42,7 +44,8 @@ class SimulatedArm final : public Backend {
 // hal.backend mujoco: the arm of mujoco.model, stepped by MuJoCo; its truth from the model.
 class MujocoArm final : public Backend {
  public:
-  MujocoArm(const mujoco::MujocoPlant& plant, const ControllerSettings& controller) : settings_(plant.settings) {
+  MujocoArm(const mujoco::MujocoPlant& plant, const ControllerSettings& controller)
+      : settings_(plant.settings), layout_(plant.layout), jr3_load_kg_(plant.jr3_load_kg) {
     const mujoco::ArmLayout& arm = plant.layout;
     truth_.a_true = arm.parameters.a;
     for (int i = 0; i < kJoints; ++i) {
@@ -62,6 +65,18 @@ class MujocoArm final : public Backend {
     truth_.wall.normal = settings_.wall.normal;
   }
   const char* name() const override { return "mujoco"; }
+  bool describe(std::vector<std::string>* lines) const override {
+    const Vec9& a = truth_.a_true;
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "mujoco model %s: L1 %.4f m, L2 %.4f m, JR3 load %.4f kg; a_true [%.4f %.4f %.4f %.4f %.4f %.4f %.4f "
+                  "%.4f %.4f]; damping [%.3f %.3f] N m s/rad, frictionloss [%.3f %.3f] N m; RK4, %d substep(s)",
+                  settings_.model_path.c_str(), layout_.links.l1_m, layout_.links.l2_m, jr3_load_kg_, a[0], a[1], a[2],
+                  a[3], a[4], a[5], a[6], a[7], a[8], layout_.damping_nm_s_rad[0], layout_.damping_nm_s_rad[1],
+                  layout_.frictionloss_nm[0], layout_.frictionloss_nm[1], settings_.substeps);
+    lines->push_back(buf);
+    return true;
+  }
   std::unique_ptr<Hal> open(std::string* error) const override {
     try {
       return std::make_unique<mujoco::MujocoBackend>(settings_);
@@ -75,6 +90,8 @@ class MujocoArm final : public Backend {
  private:
   static constexpr double kDryFrictionBandNodes = 3.0;
   mujoco::MujocoSettings settings_;
+  mujoco::ArmLayout layout_;
+  double jr3_load_kg_;
   PlantTruth truth_;
 };
 #endif

@@ -207,6 +207,9 @@ TEST(MujocoConfig, ShippedConfigReadsAndBadOnesAreRefusedNamingTheKey) {
   EXPECT_NE(configError({"mujoco.model=/nonexistent.xml"}).find("mujoco.model"), std::string::npos);
   EXPECT_NE(configError({"mujoco.model=/nonexistent.xml"}).find("/nonexistent.xml"), std::string::npos);
   EXPECT_NE(configError({model, "sim.a_true=[1,0,1,0,0,0,0,-3,0.2]"}).find("sim.a_true"), std::string::npos);
+  EXPECT_NE(configError({model, "sim.fts.end_effector_weight_n=5"}).find("sim.fts.end_effector_weight_n"),
+            std::string::npos);
+  EXPECT_NEAR(plant.jr3_load_kg, 0.433, 1e-12);  // top plate + bar: 4.2434 N at g = 9.8
   EXPECT_NE(configError({model, "arm.link_lengths_m=[0.2,0.259]"}).find("L1 = 0.194"), std::string::npos);
   EXPECT_NE(configError({model, "mujoco.friction=maybe"}).find("mujoco.friction"), std::string::npos);
   EXPECT_NE(configError({model, "mujoco.colour=red"}).find("mujoco.colour"), std::string::npos);
