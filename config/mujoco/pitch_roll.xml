@@ -56,7 +56,13 @@
           <inertial pos="0.05182448037 0 0.010240184758" mass="0.433"
                     fullinertia="0.0001808631041 0.002970132765 0.003127233661 0 -0.000106810254 0"/>
           <site name="jr3" pos="0 0 0" size="0.005"/>
-          <site name="tool_point" pos="0.259 0 0.015" size="0.004"/>
+          <!-- The hand's point of application: a massless body at the tool point, so that
+               xfrc_applied (a force at a body's centre of mass) acts exactly there at every
+               RK4 stage. Its 1e-9 kg is in the model's truth like every other body. -->
+          <body name="hand" pos="0.259 0 0.015">
+            <inertial pos="0 0 0" mass="1e-9" diaginertia="1e-12 1e-12 1e-12"/>
+            <site name="tool_point" pos="0 0 0" size="0.004"/>
+          </body>
           <geom type="box" pos="0.11 0 0.015" size="0.149 0.0195 0.0035" rgba="0.8 0.5 0.2 1"/>
           <!-- The tool's contact: a sphere centred on the tool point. armd offsets the wall by
                its radius, so the contact's depth is the tool point's penetration; a sphere

@@ -88,8 +88,9 @@ ArmLayout describeArm(const mjModel* m, const std::string& path) {
   if (m->geom_bodyid[out.wall_geom] != 0 || m->geom_type[out.wall_geom] != mjGEOM_BOX) {
     throw ConfigError(path + ": geom 'wall' must be a box on the world body");
   }
+  out.contact_body = m->geom_bodyid[out.tool_geom];
   if (!inSubtree(m, out.tool_body, roll_body) || !inSubtree(m, m->site_bodyid[out.jr3_site], roll_body) ||
-      m->geom_bodyid[out.tool_geom] != out.tool_body) {
+      !inSubtree(m, out.contact_body, roll_body)) {
     throw ConfigError(path + ": sites 'tool_point', 'jr3' and geom 'tool_tip' must move with joint 'roll'");
   }
   const int force = requireId(m, mjOBJ_SENSOR, "jr3_force", "sensor", path);

@@ -32,7 +32,8 @@ ModelPtr loadModel(const std::string& path);
 // Where the arm's parts are in the model, and what it is.
 struct ArmLayout {
   int pitch_dof = -1, roll_dof = -1;        // qpos/qvel addresses of joints 1 and 2
-  int tool_body = -1;                       // the body the tool point is on
+  int tool_body = -1;                       // the body the tool point is on (the hand's forces go there)
+  int contact_body = -1;                    // the body of geom tool_tip
   int tool_site = -1, jr3_site = -1;
   int jr3_force_adr = -1, jr3_torque_adr = -1;  // sensordata addresses
   int tool_geom = -1, wall_geom = -1;

@@ -61,11 +61,11 @@ MujocoBackend::MujocoBackend(const MujocoSettings& settings)
 
 Vec2 MujocoBackend::wallSolref() const noexcept {
   // MuJoCo's direct solref (-k', -b') with a flat impedance d gives, for a contact of the
-  // tool body, a force (k' r + b' v) / ((1 - d) w) with w the body's translational
+  // tool_tip's body, a force (k' r + b' v) / ((1 - d) w) with w the body's translational
   // inverse weight at qpos0 (efc_diagApprox): k' = k (1 - d) w, b' = b (1 - d) w.
   const mjModel* m = model_.get();
   const double d = m->geom_solimp[mjNIMP * layout_.wall_geom + 1];
-  const double w = m->body_invweight0[2 * layout_.tool_body];
+  const double w = m->body_invweight0[2 * layout_.contact_body];
   return Vec2(-settings_.wall.stiffness_n_m * (1.0 - d) * w, -settings_.wall.damping_ns_m * (1.0 - d) * w);
 }
 

@@ -11,6 +11,7 @@
 #include "armd/runtime/config.hpp"
 #include "mujoco/mujoco_backend.hpp"
 #include "mujoco/mujoco_config.hpp"
+#include "sim/sim_backend.hpp"
 
 namespace armd::mujoco {
 namespace {
@@ -163,6 +164,42 @@ TEST(MujocoBackend, WallIsOnlyThereFromItsStartTime) {
   EXPECT_GT(hal.wallForce().norm(), 1.0);
 }
 
+// The two plants side by side, friction off, the plant given the model's a_true:
+// the same volts and the same push must move them the same way. This holds the sim
+// backend's plant (its H, C, g, J^T f, RK4) against MuJoCo's, not just armd's model.
+TEST(MujocoBackend, SimPlantWithTheModelsTruthMovesLikeMujoco) {
+  MujocoSettings m = baseSettings();
+  m.friction_off = true;
+  sim::Push p;
+  p.start_s = 0.2;
+  p.direction = Vec3(0.5, -0.3, 0.8).normalized();
+  p.peak_n = 15.0;
+  p.rise_s = 0.2;
+  p.hold_s = 0.5;
+  m.pushes = {p};
+  MujocoBackend mj(m);
+  sim::SimSettings s;
+  static_cast<sim::SensorPathSettings&>(s) = m.sensors;
+  s.plant.a_true = mj.layout().parameters.a;
+  s.plant.links = mj.layout().links;
+  s.plant.initial_q_rad = m.initial_q_rad;
+  for (auto& f : s.plant.friction) f.kind = sim::FrictionModel::Kind::kNone;
+  s.pushes = m.pushes;
+  sim::SimBackend sb(s);
+  double worst = 0.0;
+  for (int n = 0; n < 4500; ++n) {  // 1.5 s: the arm swings ~1 rad under gravity and the drive
+    const double t = n / 3000.0;
+    const Vec2 v(2.0 * std::sin(2 * M_PI * 0.7 * t), 1.5 * std::cos(2 * M_PI * 1.1 * t));
+    ASSERT_TRUE(mj.write(v).ok);
+    ASSERT_TRUE(sb.write(v).ok);
+    worst = std::max(worst, (mj.q() - sb.plant().q()).cwiseAbs().maxCoeff());
+  }
+  std::printf("sim (A-16) plant vs MuJoCo over 1.5 s: worst |q difference| %.3g rad, moved %.3f rad\n", worst,
+              (mj.q() - m.initial_q_rad).norm());
+  EXPECT_GT((mj.q() - m.initial_q_rad).norm(), 0.3);
+  EXPECT_LT(worst, 1e-6);
+}
+
 TEST(MujocoBackend, InjectedFaultsAreTheSimulatedBackendsFaults) {
   MujocoSettings s = baseSettings();
   s.sensors.fault_count = 2;
@@ -201,7 +238,7 @@ TEST(MujocoConfig, ShippedConfigReadsAndBadOnesAreRefusedNamingTheKey) {
   const std::string model = "mujoco.model=" + source("config/mujoco/pitch_roll.xml");
   LoadedConfig loaded = load({model});
   const MujocoPlant plant = readMujocoSettings(mujocoSection(loaded), simSection(loaded), loaded.config);
-  EXPECT_NEAR(plant.layout.parameters.a[0], 1.0244454, 1e-9);
+  EXPECT_NEAR(plant.layout.parameters.a[0], 1.0244454, 1e-8);
   EXPECT_EQ(plant.settings.sensors.initial_count[0], 16770000u);
 
   EXPECT_NE(configError({"mujoco.model=/nonexistent.xml"}).find("mujoco.model"), std::string::npos);
@@ -209,7 +246,7 @@ TEST(MujocoConfig, ShippedConfigReadsAndBadOnesAreRefusedNamingTheKey) {
   EXPECT_NE(configError({model, "sim.a_true=[1,0,1,0,0,0,0,-3,0.2]"}).find("sim.a_true"), std::string::npos);
   EXPECT_NE(configError({model, "sim.fts.end_effector_weight_n=5"}).find("sim.fts.end_effector_weight_n"),
             std::string::npos);
-  EXPECT_NEAR(plant.jr3_load_kg, 0.433, 1e-12);  // top plate + bar: 4.2434 N at g = 9.8
+  EXPECT_NEAR(plant.jr3_load_kg, 0.433, 1e-8);  // top plate + bar: 4.2434 N at g = 9.8
   EXPECT_NE(configError({model, "arm.link_lengths_m=[0.2,0.259]"}).find("L1 = 0.194"), std::string::npos);
   EXPECT_NE(configError({model, "mujoco.friction=maybe"}).find("mujoco.friction"), std::string::npos);
   EXPECT_NE(configError({model, "mujoco.colour=red"}).find("mujoco.colour"), std::string::npos);

@@ -60,7 +60,8 @@ TEST(MujocoModel, ShippedModelMapsToTheThesisParameters) {
   // (A-14) + (A-15) with the gears of Table A.2 (161, 160): docs/mujoco.md.
   const double expected[kParams] = {0.055 + 0.9694454, 0.004, 0.005 + 0.95744, 0.003, -0.008,
                                     0.003, 0.004, -3.1040912, 0.21911232};
-  for (int k = 0; k < kParams; ++k) EXPECT_NEAR(a[k], expected[k], 1e-9) << "a" << k + 1;
+  // To 1e-8: link 1 and the hand body weigh 1e-9 kg each (MuJoCo's minimum for a body).
+  for (int k = 0; k < kParams; ++k) EXPECT_NEAR(a[k], expected[k], 1e-8) << "a" << k + 1;
   EXPECT_LT(rig.arm.parameters.outside_family, 1e-12);
   EXPECT_DOUBLE_EQ(rig.arm.damping_nm_s_rad[0], 0.25);
   EXPECT_DOUBLE_EQ(rig.arm.frictionloss_nm[1], 0.25);
