@@ -7,14 +7,13 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
 namespace armd {
 
 namespace {
-
-constexpr std::size_t kMaxRequest = 256;
 
 bool fillAddress(const std::string& path, sockaddr_un* addr) {
   std::memset(addr, 0, sizeof *addr);
@@ -26,7 +25,20 @@ bool fillAddress(const std::string& path, sockaddr_un* addr) {
 
 }  // namespace
 
+void LineFramer::feed(const char* data, std::size_t size) { buffer_.append(data, size); }
+
+LineFramer::Status LineFramer::nextLine(std::string* line) {
+  const auto nl = buffer_.find('\n');
+  if (nl == std::string::npos) return buffer_.size() > kMaxCommandLine ? Status::kTooLong : Status::kNeedMore;
+  if (nl > kMaxCommandLine) return Status::kTooLong;
+  line->assign(buffer_, 0, nl);
+  buffer_.erase(0, nl + 1);
+  if (!line->empty() && line->back() == '\r') line->pop_back();
+  return Status::kLine;
+}
+
 CommandServer::~CommandServer() {
+  for (Client& c : clients_) closeClient(c);
   if (fd_ >= 0) {
     ::close(fd_);
     ::unlink(path_.c_str());
@@ -39,7 +51,7 @@ bool CommandServer::open(const std::string& path, int mode, const std::string& g
     *error = path + ": socket path too long";
     return false;
   }
-  fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
   if (fd_ < 0) {
     *error = path + ": socket: " + std::strerror(errno);
     return false;
@@ -81,68 +93,203 @@ bool CommandServer::open(const std::string& path, int mode, const std::string& g
       return false;
     }
   }
-  if (::chmod(path.c_str(), static_cast<mode_t>(mode)) != 0 || ::listen(fd_, 8) != 0) {
+  if (::chmod(path.c_str(), static_cast<mode_t>(mode)) != 0 || ::listen(fd_, SOMAXCONN) != 0) {
     *error = path + ": " + std::strerror(errno);
     return false;
   }
   return true;
 }
 
-void CommandServer::serveOnce(int timeout_ms, const std::function<std::string(const std::string&)>& handler) {
-  if (fd_ < 0) return;
-  pollfd p{fd_, POLLIN, 0};
-  if (::poll(&p, 1, timeout_ms) <= 0) return;
-  const int client = ::accept4(fd_, nullptr, nullptr, SOCK_CLOEXEC);
-  if (client < 0) return;
-  timeval tv{1, 0};
-  ::setsockopt(client, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  std::string request;
-  char buf[128];
-  bool too_long = false;
-  while (request.find('\n') == std::string::npos) {
-    const ssize_t n = ::read(client, buf, sizeof buf);
-    if (n <= 0) break;
-    request.append(buf, static_cast<std::size_t>(n));
-    if (request.size() > kMaxRequest) {
-      too_long = true;
-      break;
-    }
-  }
-  const auto nl = request.find('\n');
-  if (nl != std::string::npos) request.resize(nl);
-  if (!request.empty() && request.back() == '\r') request.pop_back();
-  std::string reply = too_long ? "error: request longer than 256 bytes" : handler(request);
-  reply += '\n';
-  ssize_t ignored = ::send(client, reply.data(), reply.size(), MSG_NOSIGNAL);  // the client may be gone
-  (void)ignored;
-  ::close(client);
+void CommandServer::closeClient(Client& c) {
+  if (c.fd >= 0) ::close(c.fd);
+  c.fd = -1;
 }
 
-bool sendCommand(const std::string& path, const std::string& line, std::string* reply, std::string* error) {
+void CommandServer::flushClient(Client& c) {
+  while (!c.out.empty()) {
+    const ssize_t n = ::send(c.fd, c.out.data(), c.out.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (n > 0) {
+      c.out.erase(0, static_cast<std::size_t>(n));
+      continue;
+    }
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) return;  // later
+    closeClient(c);  // the client is gone
+    return;
+  }
+  if (c.closing) closeClient(c);
+}
+
+void CommandServer::acceptClients(Clock::time_point now) {
+  for (;;) {
+    const int fd = ::accept4(fd_, nullptr, nullptr, SOCK_CLOEXEC | SOCK_NONBLOCK);
+    if (fd < 0) return;  // EAGAIN: none waiting (or a transient error; the next poll retries)
+    if (static_cast<int>(clients_.size()) >= kMaxClients) {
+      // Make room: the connection idle the longest goes (a backlog of idle connections must
+      // not lock the operator out).
+      auto oldest = clients_.begin();
+      for (auto it = clients_.begin(); it != clients_.end(); ++it)
+        if (it->last_activity < oldest->last_activity) oldest = it;
+      closeClient(*oldest);
+      clients_.erase(oldest);
+    }
+    Client c;
+    c.fd = fd;
+    c.last_activity = now;
+    c.line_started = now;
+    clients_.push_back(std::move(c));
+  }
+}
+
+void CommandServer::readClient(Client& c, const Handler& handler, Clock::time_point now) {
+  char buf[1024];
+  const ssize_t n = ::read(c.fd, buf, sizeof buf);
+  if (n < 0) {
+    if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) closeClient(c);
+    return;
+  }
+  c.last_activity = now;
+  if (n == 0) {  // the client closed (or shut down its writing side)
+    if (c.framer.hasPartialLine()) c.out += "error: incomplete request (no newline); not executed\n";
+    c.closing = true;
+    return;
+  }
+  const bool had_partial = c.framer.hasPartialLine();
+  c.framer.feed(buf, static_cast<std::size_t>(n));
+  bool answered = false;
+  for (std::string line;;) {
+    const LineFramer::Status s = c.framer.nextLine(&line);
+    if (s == LineFramer::Status::kNeedMore) break;
+    if (s == LineFramer::Status::kTooLong) {
+      c.out += "error: request longer than " + std::to_string(kMaxCommandLine) + " bytes; not executed\n";
+      c.closing = true;
+      return;
+    }
+    c.out += handler(line);
+    c.out += '\n';
+    answered = true;
+    if (c.out.size() > kMaxPendingReply) {  // the client does not read its replies
+      closeClient(c);
+      return;
+    }
+  }
+  if (c.framer.hasPartialLine() && (!had_partial || answered)) c.line_started = now;
+}
+
+void CommandServer::serveOnce(int timeout_ms, const Handler& handler) {
+  if (fd_ < 0) return;
+  // Wake no later than the nearest client deadline.
+  Clock::time_point wake = Clock::now() + std::chrono::milliseconds(timeout_ms);
+  for (const Client& c : clients_) {
+    const auto deadline = c.framer.hasPartialLine() ? c.line_started + std::chrono::milliseconds(kLineDeadlineMs)
+                                                    : c.last_activity + std::chrono::milliseconds(kIdleTimeoutMs);
+    if (deadline < wake) wake = deadline;
+  }
+  const auto wait_ms = std::chrono::duration_cast<std::chrono::milliseconds>(wake - Clock::now()).count();
+  std::vector<pollfd> fds;
+  fds.reserve(clients_.size() + 1);
+  fds.push_back({fd_, POLLIN, 0});
+  for (const Client& c : clients_) {
+    short events = c.closing ? 0 : POLLIN;
+    if (!c.out.empty()) events |= POLLOUT;
+    fds.push_back({c.fd, events, 0});
+  }
+  const int ready = ::poll(fds.data(), fds.size(), static_cast<int>(std::max<long long>(0, wait_ms + 1)));
+  const Clock::time_point now = Clock::now();
+  if (ready > 0) {
+    for (std::size_t i = 0; i < clients_.size(); ++i) {
+      Client& c = clients_[i];
+      const short rev = fds[i + 1].revents;
+      if (c.fd >= 0 && !c.closing && (rev & (POLLIN | POLLHUP | POLLERR))) readClient(c, handler, now);
+      if (c.fd >= 0 && (rev & POLLNVAL)) closeClient(c);
+    }
+  }
+  for (Client& c : clients_) {
+    if (c.fd < 0) continue;
+    if (!c.closing && c.framer.hasPartialLine() && now - c.line_started >= std::chrono::milliseconds(kLineDeadlineMs)) {
+      c.out += "error: request not completed within " + std::to_string(kLineDeadlineMs) + " ms; not executed\n";
+      c.closing = true;
+    } else if (now - c.last_activity >= std::chrono::milliseconds(kIdleTimeoutMs)) {
+      closeClient(c);  // idle, or not reading its replies
+      continue;
+    }
+    flushClient(c);
+  }
+  clients_.erase(std::remove_if(clients_.begin(), clients_.end(), [](const Client& c) { return c.fd < 0; }),
+                 clients_.end());
+  if (ready > 0 && (fds[0].revents & POLLIN)) acceptClients(now);
+}
+
+namespace {
+
+int remainingMs(CommandServer::Clock::time_point deadline) {
+  const auto ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(deadline - CommandServer::Clock::now()).count();
+  return static_cast<int>(std::max<long long>(0, ms));
+}
+
+}  // namespace
+
+bool sendCommand(const std::string& path, const std::string& line, std::string* reply, std::string* error,
+                 int timeout_ms) {
+  const auto deadline = CommandServer::Clock::now() + std::chrono::milliseconds(timeout_ms);
   sockaddr_un addr;
   if (!fillAddress(path, &addr)) {
     *error = path + ": socket path too long";
     return false;
   }
-  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  if (fd < 0 || ::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    *error = path + ": " + std::strerror(errno) +
-             (errno == EACCES ? " (you need to be the socket's owner or in its group)" : " (is armd running?)");
-    if (fd >= 0) ::close(fd);
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+  if (fd < 0) {
+    *error = path + ": socket: " + std::strerror(errno);
     return false;
   }
-  const std::string out = line + "\n";
-  if (::send(fd, out.data(), out.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(out.size())) {
-    *error = path + ": write failed";
+  // A Unix socket connect fails with EAGAIN while the listen backlog is full: retry.
+  while (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    if (errno == EAGAIN && remainingMs(deadline) > 0) {
+      ::poll(nullptr, 0, 10);
+      continue;
+    }
+    *error = path + ": " + (errno == EAGAIN ? std::string("the daemon's connection queue stays full") : std::strerror(errno)) +
+             (errno == EACCES ? " (you need to be the socket's owner or in its group)" : errno == EAGAIN ? "" : " (is armd running?)");
     ::close(fd);
     return false;
   }
+  const std::string out = line + "\n";
+  std::size_t sent = 0;
   reply->clear();
-  char buf[512];
-  for (ssize_t n; (n = ::read(fd, buf, sizeof buf)) > 0;) reply->append(buf, static_cast<std::size_t>(n));
+  bool have_reply = false;
+  while (!have_reply) {
+    const int wait = remainingMs(deadline);
+    if (wait <= 0) {
+      *error = path + ": no reply within " + std::to_string(timeout_ms) + " ms";
+      ::close(fd);
+      return false;
+    }
+    pollfd p{fd, static_cast<short>(sent < out.size() ? POLLOUT : POLLIN), 0};
+    if (::poll(&p, 1, wait) <= 0) continue;
+    if (sent < out.size()) {
+      const ssize_t n = ::send(fd, out.data() + sent, out.size() - sent, MSG_NOSIGNAL);
+      if (n < 0 && errno != EAGAIN && errno != EINTR) {
+        *error = path + ": write failed: " + std::strerror(errno);
+        ::close(fd);
+        return false;
+      }
+      if (n > 0) sent += static_cast<std::size_t>(n);
+      continue;
+    }
+    char buf[512];
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && (errno == EAGAIN || errno == EINTR)) continue;
+    if (n <= 0) break;  // closed: whatever arrived is the reply
+    reply->append(buf, static_cast<std::size_t>(n));
+    have_reply = reply->find('\n') != std::string::npos;
+  }
   ::close(fd);
-  if (!reply->empty() && reply->back() == '\n') reply->pop_back();
+  if (reply->empty()) {
+    *error = path + ": the daemon closed the connection without a reply";
+    return false;
+  }
+  const auto nl = reply->find('\n');
+  if (nl != std::string::npos) reply->resize(nl);
   return true;
 }
-
 }  // namespace armd
