@@ -58,6 +58,7 @@ add_library(armd_runtime STATIC
   src/runtime/compliance_scoring.cpp
   src/runtime/realtime_loop.cpp
   src/runtime/command_server.cpp
+  src/runtime/input_file.cpp
 )
 target_include_directories(armd_runtime PUBLIC include)
 target_link_libraries(armd_runtime PUBLIC armd_core yaml-cpp spdlog::spdlog Threads::Threads)

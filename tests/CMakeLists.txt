@@ -26,6 +26,7 @@ add_executable(armd_runtime_tests
   runtime/test_control_cycle.cpp
   runtime/test_cli.cpp
   runtime/test_command_server.cpp
+  runtime/test_inputs.cpp
 )
 target_link_libraries(armd_runtime_tests PRIVATE armd_app GTest::gtest GTest::gtest_main)
 target_compile_definitions(armd_runtime_tests PRIVATE

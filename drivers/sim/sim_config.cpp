@@ -109,11 +109,14 @@ SimSettings readSimSettings(const YamlSection& s, const Config& config) {
     push.direction = Vec3(d[0], d[1], d[2]);
     if (!(push.direction.norm() > 1e-9)) p.fail("direction", "must not be zero");
     push.direction.normalize();
-    push.peak_n = p.requiredNumber("peak_n", Range::between(-1e4, 1e4));
+    push.peak_n = p.requiredNumber("peak_n", Range::between(-kMaxExternalForceN, kMaxExternalForceN));
     push.rise_s = p.number("rise_s", push.rise_s, Range::positive());
     push.hold_s = p.number("hold_s", push.hold_s, Range::nonNegative());
     p.finish();
     out.pushes.push_back(push);
+  }
+  if (maxOverlappingPushes(out.pushes) > kMaxOverlappingPushes) {
+    ext.fail("pushes", "more than " + std::to_string(kMaxOverlappingPushes) + " pushes act at one time");
   }
   const std::string csv = ext.text("csv", "");
   if (!csv.empty()) out.force_profile = readForceCsv(csv);

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "armd/runtime/input_file.hpp"
 #include "armd/runtime/outputs.hpp"
 #include "armd/runtime/yaml_reader.hpp"
 
@@ -60,7 +61,7 @@ void saveLearnedParams(const std::string& path, const LearnedParams& params) {
 }
 
 LearnedParams loadLearnedParams(const std::string& path) {
-  YAML::Node root = loadYamlFile(path);
+  YAML::Node root = loadYamlFile(path, kMaxParamsFileBytes);
   ConfigSource source;
   source.file = path;
   YamlSection top(source, root, "", source.effective);

@@ -1,8 +1,11 @@
 #include "armd/runtime/yaml_reader.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
+
+#include "armd/runtime/input_file.hpp"
 
 namespace armd {
 
@@ -39,7 +42,7 @@ void YamlSection::fail(const std::string& key, const std::string& message) const
 YAML::Node YamlSection::child(const std::string& key) const {
   if (!node_ || !node_.IsMap()) return YAML::Node();
   for (auto it = node_.begin(); it != node_.end(); ++it) {
-    if (it->first.as<std::string>() == key) return it->second;
+    if (it->first.IsScalar() && it->first.Scalar() == key) return it->second;
   }
   return YAML::Node();
 }
@@ -50,15 +53,58 @@ bool YamlSection::has(const std::string& key) const {
   return n && !n.IsNull();
 }
 
+namespace {
+
+// A plain decimal number: [+-]digits[.digits][(e|E)[+-]digits]. Refuses what strtod would
+// also take and a configuration should not contain: hex, "inf", "nan", "1_000".
+bool isDecimalNumber(const std::string& t) {
+  std::size_t i = 0;
+  const auto digits = [&] {
+    const std::size_t from = i;
+    while (i < t.size() && t[i] >= '0' && t[i] <= '9') ++i;
+    return i - from;
+  };
+  if (i < t.size() && (t[i] == '+' || t[i] == '-')) ++i;
+  std::size_t mantissa = digits();
+  if (i < t.size() && t[i] == '.') {
+    ++i;
+    mantissa += digits();
+  }
+  if (mantissa == 0) return false;
+  if (i < t.size() && (t[i] == 'e' || t[i] == 'E')) {
+    ++i;
+    if (i < t.size() && (t[i] == '+' || t[i] == '-')) ++i;
+    if (digits() == 0) return false;
+  }
+  return i == t.size();
+}
+
+}  // namespace
+
+std::string printableText(const std::string& text) {
+  std::string out;
+  for (unsigned char c : text) {
+    if (c < 0x20 || c == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out;
+}
+
 double YamlSection::toNumber(const YAML::Node& n, const std::string& key) const {
   if (!n.IsScalar()) fail(key, "expected a number");
   const std::string text = n.Scalar();
   if (text == ".nan" || text == ".NaN" || text == ".inf" || text == "-.inf" || text == ".Inf")
     fail(key, "expected a finite number, got '" + text + "'");
+  if (!isDecimalNumber(text)) fail(key, "expected a number, got '" + printableText(text) + "' (plain decimal notation only)");
   char* end = nullptr;
   const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || end == text.c_str() || *end != '\0' || !std::isfinite(v))
-    fail(key, "expected a number, got '" + text + "'");
+  if (end == text.c_str() || *end != '\0' || !std::isfinite(v))
+    fail(key, "expected a number, got '" + printableText(text) + "'");
   return v;
 }
 
@@ -125,6 +171,9 @@ std::string YamlSection::text(const std::string& key, const std::string& fallbac
   if (n && !n.IsNull()) {
     if (!n.IsScalar()) fail(key, "expected a string");
     v = n.Scalar();
+    // A newline, ESC or NUL in a name would forge log lines or cut file names.
+    for (unsigned char c : v)
+      if (c < 0x20 || c == 0x7f) fail(key, "control character in '" + printableText(v) + "'; only printable text is accepted");
   }
   effective_[key] = v;
   return v;
@@ -207,7 +256,7 @@ void YamlSection::finish() const {
   if (!node_ || !node_.IsMap()) return;
   std::set<std::string> seen;
   for (auto it = node_.begin(); it != node_.end(); ++it) {
-    const std::string key = it->first.as<std::string>();
+    const std::string key = printableText(it->first.Scalar());
     if (!seen.insert(key).second) {
       throw ConfigError(source_.file + ":" + std::to_string(it->first.Mark().line + 1) + ": " + dotted(key) +
                         ": key given twice");
@@ -226,17 +275,73 @@ void YamlSection::finish() const {
   }
 }
 
-YAML::Node loadYamlFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path + ": cannot open file");
-  try {
-    YAML::Node root = YAML::Load(in);
-    if (!root || root.IsNull()) throw ConfigError(path + ": file is empty");
-    if (!root.IsMap()) throw ConfigError(path + ":1: expected a map of keys at the top level");
-    return root;
-  } catch (const YAML::ParserException& e) {
-    throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+namespace {
+
+constexpr int kMaxYamlDepth = 32;
+constexpr long kMaxYamlNodes = 1000000;
+
+std::string lineOf(const std::string& file, const YAML::Node& n) {
+  return file + ":" + std::to_string(n.Mark().line >= 0 ? n.Mark().line + 1 : 1);
+}
+
+// What armd's schema never uses and a typo or a hostile file might: tags, complex (non
+// scalar) keys, deep nesting, alias bombs. `origin` names the file or the --set.
+void checkPlainTree(const YAML::Node& n, const std::string& origin, bool is_file, int depth, long* nodes) {
+  const auto where = [&](const YAML::Node& at) { return is_file ? lineOf(origin, at) : origin; };
+  if (++*nodes > kMaxYamlNodes) throw ConfigError(origin + ": more than " + std::to_string(kMaxYamlNodes) + " YAML nodes");
+  if (depth > kMaxYamlDepth) {
+    throw ConfigError(where(n) + ": nested deeper than " + std::to_string(kMaxYamlDepth) + " levels");
   }
+  const std::string& tag = n.Tag();
+  if (!tag.empty() && tag != "?" && tag != "!") {
+    throw ConfigError(where(n) + ": YAML tag '" + tag + "' is not accepted (armd's schema uses plain values)");
+  }
+  if (n.IsMap()) {
+    for (auto it = n.begin(); it != n.end(); ++it) {
+      if (!it->first.IsScalar()) throw ConfigError(where(it->first) + ": a key must be a plain name, not a list or map");
+      checkPlainTree(it->first, origin, is_file, depth + 1, nodes);
+      checkPlainTree(it->second, origin, is_file, depth + 1, nodes);
+    }
+  } else if (n.IsSequence()) {
+    for (std::size_t i = 0; i < n.size(); ++i) checkPlainTree(n[i], origin, is_file, depth + 1, nodes);
+  }
+}
+
+// Parses text that must hold exactly one YAML document.
+YAML::Node parseOneDocument(const std::string& text, const std::string& origin, bool is_file) {
+  // yaml-cpp recurses per nesting level: refuse absurd nesting before it parses.
+  int depth = 0;
+  for (char c : text) {
+    if (c == '[' || c == '{') depth++;
+    else if (c == ']' || c == '}') depth--;
+    if (depth > 4 * kMaxYamlDepth) throw ConfigError(origin + ": nested deeper than " + std::to_string(kMaxYamlDepth) + " levels");
+  }
+  std::vector<YAML::Node> docs;
+  try {
+    docs = YAML::LoadAll(text);
+  } catch (const YAML::ParserException& e) {
+    throw ConfigError((is_file ? origin + ":" + std::to_string(e.mark.line + 1) : origin) + ": YAML syntax error: " + e.msg);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(origin + ": YAML error: " + e.msg);
+  }
+  if (docs.size() > 1) {
+    throw ConfigError((is_file ? lineOf(origin, docs[1]) : origin) +
+                      ": a second YAML document; armd reads one document per file");
+  }
+  YAML::Node root = docs.empty() ? YAML::Node() : docs.front();
+  long nodes = 0;
+  if (root) checkPlainTree(root, origin, is_file, 0, &nodes);
+  return root;
+}
+
+}  // namespace
+
+YAML::Node loadYamlFile(const std::string& path, std::size_t max_bytes) {
+  const std::string text = readInputFile(path, max_bytes, "YAML file");
+  YAML::Node root = parseOneDocument(text, path, true);
+  if (!root || root.IsNull()) throw ConfigError(path + ": file is empty");
+  if (!root.IsMap()) throw ConfigError(path + ":1: expected a map of keys at the top level");
+  return root;
 }
 
 void applyOverride(YAML::Node root, const std::string& assignment, ConfigSource& source) {
@@ -247,12 +352,7 @@ void applyOverride(YAML::Node root, const std::string& assignment, ConfigSource&
   const std::string key = assignment.substr(0, eq);
   const std::string value = assignment.substr(eq + 1);
   if (value.empty()) throw ConfigError("--set " + key + ": empty value");
-  YAML::Node parsed;
-  try {
-    parsed = YAML::Load(value);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError("--set " + key + ": cannot parse value '" + value + "': " + e.msg);
-  }
+  const YAML::Node parsed = parseOneDocument(value, "--set " + key, false);
   std::vector<std::string> parts;
   std::stringstream ss(key);
   for (std::string p; std::getline(ss, p, '.');) {
@@ -271,9 +371,13 @@ void applyOverride(YAML::Node root, const std::string& assignment, ConfigSource&
         throw ConfigError("--set " + key + ": '" + p + "' is not an index of the list");
       }
       chain.push_back(cur[idx]);
-    } else {
+    } else if (cur.IsMap() || cur.IsNull()) {
       if (!cur[p] || cur[p].IsNull()) cur[p] = YAML::Node(YAML::NodeType::Map);
       chain.push_back(cur[p]);
+    } else {
+      std::string parent_key;
+      for (std::size_t k = 0; k < i; ++k) parent_key += (k ? "." : "") + parts[k];
+      throw ConfigError("--set " + key + ": " + parent_key + " is a single value, it has no key '" + p + "'");
     }
   }
   YAML::Node parent = chain.back();

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "armd/core/types.hpp"
+#include "armd/runtime/input_file.hpp"
 
 namespace armd {
 
@@ -82,8 +83,13 @@ class YamlSection {
   mutable std::set<std::string> used_;
 };
 
-// Loads a YAML file (ConfigError with file and line on a syntax error or missing file).
-YAML::Node loadYamlFile(const std::string& path);
+// Loads a YAML file (ConfigError with file and line on a syntax error or missing file):
+// a regular file of at most max_bytes holding one document, a map at the top, no tags, no
+// complex keys, no absurd nesting (issue 11). --set values are held to the same rules.
+YAML::Node loadYamlFile(const std::string& path, std::size_t max_bytes = kMaxConfigBytes);
+
+// text with control characters shown as \xNN, for messages that quote input.
+std::string printableText(const std::string& text);
 
 // Applies one "dotted.key=value" override; value is parsed as YAML (so "[1, 2]" works).
 // List elements are addressed by index: trajectory.phases.1.duration_s=300.

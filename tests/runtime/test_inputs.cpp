@@ -1,0 +1,181 @@
+// Inputs that are not what they claim (issue 11): non-regular files, oversized files,
+// several YAML documents, tags, complex keys, deep nesting, non-decimal numbers, control
+// characters, --set errors, force CSV limits; and the O(1) push script against a plain sum.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <random>
+
+#include "../support/test_util.hpp"
+#include "armd/runtime/config.hpp"
+#include "armd/runtime/input_file.hpp"
+#include "armd/runtime/learned_params.hpp"
+#include "sim/external_force.hpp"
+#include "sim/sim_config.hpp"
+
+namespace armd {
+namespace {
+
+using test::editedConfig;
+using test::readFile;
+using test::sourcePath;
+using test::TempDir;
+
+std::string loadError(const std::string& path, std::vector<std::string> sets = {}) {
+  try {
+    LoadedConfig loaded;
+    loadConfig(path, sets, &loaded);
+    sim::readSimSettings(simSection(loaded), loaded.config);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string textError(const TempDir& dir, const std::string& text, std::vector<std::string> sets = {}) {
+  test::writeFile(dir / "cfg.yaml", text);
+  return loadError(dir / "cfg.yaml", sets);
+}
+
+const std::string kTrain = "config/sim_train.yaml";
+
+TEST(Inputs, AFifoIsRefusedAtOnceInsteadOfBlocking) {
+  TempDir dir;
+  ASSERT_EQ(::mkfifo((dir / "cfg.yaml").c_str(), 0600), 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string err = loadError(dir / "cfg.yaml");
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
+  EXPECT_NE(err.find(dir / "cfg.yaml: is a FIFO, expected a regular file"), std::string::npos) << err;
+}
+
+TEST(Inputs, DirectoriesAndDevicesAreRefusedAsConfigParamsAndForceFiles) {
+  TempDir dir;
+  EXPECT_NE(loadError(dir.path()).find(dir.path() + ": is a directory"), std::string::npos);
+  EXPECT_NE(loadError("/dev/null").find("/dev/null: is a character device"), std::string::npos);
+  try {
+    loadLearnedParams(dir.path());
+    ADD_FAILURE() << "a directory loaded as learned parameters";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(dir.path() + ": is a directory"), std::string::npos) << e.what();
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_THROW(sim::readForceCsv("/dev/zero"), ConfigError);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 0.5);
+}
+
+TEST(Inputs, OversizedFilesAreRefusedBeforeParsing) {
+  TempDir dir;
+  std::string big = readFile(sourcePath(kTrain));
+  big += "#" + std::string(kMaxConfigBytes, 'x') + "\n";
+  const std::string err = textError(dir, big);
+  EXPECT_NE(err.find("larger than the limit of 1048576 bytes"), std::string::npos) << err;
+}
+
+TEST(Inputs, OneYamlDocumentOnlyAndNoTagsOrComplexKeys) {
+  TempDir dir;
+  const std::string base = readFile(sourcePath(kTrain));
+  std::string err = textError(dir, base + "---\nrun: {rate_hz: 100}\n");
+  EXPECT_NE(err.find("a second YAML document"), std::string::npos) << err;
+  err = textError(dir, editedConfig(kTrain, "rate_hz: 3000", "rate_hz: !!float 3000"));
+  EXPECT_NE(err.find(":9: YAML tag 'tag:yaml.org,2002:float' is not accepted"), std::string::npos) << err;
+  err = textError(dir, base + "? [a, b]\n: 1\n");
+  EXPECT_NE(err.find("a key must be a plain name"), std::string::npos) << err;
+  err = textError(dir, base + "deep: " + std::string(300, '[') + std::string(300, ']') + "\n");
+  EXPECT_NE(err.find("nested deeper than 32 levels"), std::string::npos) << err;
+  std::string block = "deep:\n";
+  for (int i = 1; i < 40; ++i) block += std::string(2 * i, ' ') + "k:\n";
+  err = textError(dir, base + block);
+  EXPECT_NE(err.find("nested deeper than 32 levels"), std::string::npos) << err;
+}
+
+TEST(Inputs, NumbersAreDecimalAndNamesPrintable) {
+  TempDir dir;
+  std::string err = textError(dir, editedConfig(kTrain, "rate_hz: 3000", "rate_hz: 0xBB8"));
+  EXPECT_NE(err.find("run.rate_hz: expected a number, got '0xBB8'"), std::string::npos) << err;
+  for (const char* bad : {"\"a\\nb\"", "\"a\\eb\"", "\"a\\0b\""}) {
+    err = textError(dir, readFile(sourcePath(kTrain)), {std::string("run.name=") + bad});
+    EXPECT_NE(err.find("--set run.name: control character"), std::string::npos) << bad << ": " << err;
+    EXPECT_EQ(err.find('\n'), std::string::npos) << "the message itself must stay one line";
+  }
+}
+
+TEST(Inputs, SetErrorsBlameTheSetNotTheFile) {
+  TempDir dir;
+  std::string err = loadError(sourcePath(kTrain), {"run.rate_hz.x.y=1"});
+  EXPECT_EQ(err.rfind("--set run.rate_hz.x.y: run.rate_hz is a single value", 0), 0u) << err;
+  err = loadError(sourcePath(kTrain), {"run={[a]: 1}"});
+  EXPECT_EQ(err.rfind("--set run: a key must be a plain name", 0), 0u) << err;
+  err = loadError(sourcePath(kTrain), {"run.rate_hz=!!str 1"});
+  EXPECT_EQ(err.rfind("--set run.rate_hz: YAML tag", 0), 0u) << err;
+  err = loadError(sourcePath(kTrain), {"run.rate_hz=1\n---\n2"});
+  EXPECT_EQ(err.rfind("--set run.rate_hz: a second YAML document", 0), 0u) << err;
+}
+
+TEST(Inputs, ForceCsvRejectsHugeForcesLongLinesAndNegativeTimes) {
+  TempDir dir;
+  auto csvError = [&](const std::string& text) {
+    try {
+      sim::parseForceCsv(text, "f.csv");
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(csvError("t,fx,fy,fz\n0,0,0,0\n1,10000,-10000,0\n"), "");
+  EXPECT_NE(csvError("0,0,0,0\n612,1e308,0,0\n").find("f.csv:2: force 1"), std::string::npos);
+  EXPECT_NE(csvError("0,0,0,0\n1,0,0,10000.5\n").find("beyond the simulated hand's range"), std::string::npos);
+  EXPECT_NE(csvError("-1,0,0,0\n").find("f.csv:1: time -1"), std::string::npos);
+  EXPECT_NE(csvError("0,0,0,0\n" + std::string(300, '1') + "\n").find("f.csv:2: line longer than 256"), std::string::npos);
+  EXPECT_NE(csvError(std::string("0,0,\0,0\n", 8)).find("f.csv:1:"), std::string::npos);
+  EXPECT_NE(csvError("0,0,0,0,\n").find("f.csv:1: expected 4"), std::string::npos);
+}
+
+// The interval index must give exactly what summing every push gives, forwards, backwards
+// and at the breakpoints.
+TEST(Inputs, PushScriptMatchesThePlainSumAndLimitsOverlap) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> start(0.0, 50.0), len(0.01, 2.0), peak(-50.0, 50.0);
+  std::vector<sim::Push> pushes;
+  for (int i = 0; i < 200; ++i) {
+    sim::Push p;
+    p.start_s = start(rng);
+    p.rise_s = len(rng);
+    p.hold_s = len(rng);
+    p.peak_n = peak(rng);
+    p.direction = Vec3(peak(rng), peak(rng), peak(rng)).normalized();
+    pushes.push_back(p);
+  }
+  auto plain = [&](double t) {
+    Vec3 f = Vec3::Zero();
+    sim::ExternalForceScript one;
+    for (const sim::Push& p : pushes) {
+      one.setPushes({p});
+      f += one.at(t);
+    }
+    return f;
+  };
+  sim::ExternalForceScript script;
+  script.setPushes(pushes);
+  std::uniform_real_distribution<double> any_t(-1.0, 56.0);
+  for (double t = -0.5; t < 56.0; t += 0.0371) ASSERT_LT((script.at(t) - plain(t)).norm(), 1e-9) << t;
+  for (int i = 0; i < 500; ++i) {
+    const double t = any_t(rng);
+    ASSERT_LT((script.at(t) - plain(t)).norm(), 1e-9) << t;
+  }
+  for (const sim::Push& p : pushes) {
+    for (double t : {p.start_s, p.endS(), p.start_s + p.rise_s}) ASSERT_LT((script.at(t) - plain(t)).norm(), 1e-9);
+  }
+  EXPECT_GT(sim::maxOverlappingPushes(pushes), 3);
+  std::vector<sim::Push> stacked(sim::kMaxOverlappingPushes + 1);
+  EXPECT_EQ(sim::maxOverlappingPushes(stacked), sim::kMaxOverlappingPushes + 1);
+  std::vector<sim::Push> chain(100);
+  for (int i = 0; i < 100; ++i) chain[i].start_s = 2.5 * i;  // each lasts 2.6 s
+  EXPECT_EQ(sim::maxOverlappingPushes(chain), 2);
+  for (int i = 0; i < 100; ++i) chain[i].start_s = 3.0 * i;
+  EXPECT_EQ(sim::maxOverlappingPushes(chain), 1);
+}
+
+}  // namespace
+}  // namespace armd
