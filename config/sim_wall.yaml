@@ -130,6 +130,7 @@ sim:
   clock: virtual
   seed: 1
   substeps: 1
+  computation_delay_cycles: 1       # the rig applies each command one cycle late (docs/rig.md)
   a_true: [1.012, 0.004, 0.974, 0.003, -0.008, 0.003, 0.004, -3.104, 0.219]   # (A-17)
   initial_position_rad: [-1.1, -3.141592653589793]
   friction:                         # (3-8) on both joints

@@ -38,6 +38,12 @@ double AdaptiveController::learnedFriction(int joint, double v) const noexcept {
   return rbf_[joint].evaluate(v) + hinge_[joint].evaluate(v);
 }
 
+Vec2 AdaptiveController::modelTorque(const DesiredState& d) const noexcept {
+  Vec2 friction;
+  for (int i = 0; i < kJoints; ++i) friction[i] = learnedFriction(i, d.dq[i]);
+  return regressorEstimation(d.q, d.dq, d.ddq) * a_hat_ + friction;  // (A-17) + f_hat + f_hinge
+}
+
 ControlOutput AdaptiveController::update(const JointState& state, const DesiredState& desired,
                                          ControlMode mode, bool adapt) noexcept {
   const PdGains& gains = mode == ControlMode::kTrain ? settings_.train : settings_.test;

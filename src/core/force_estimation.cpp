@@ -63,13 +63,17 @@ bool MomentumObserver::configure(const MomentumObserverSettings& settings, doubl
     return false;
   }
   settings_ = settings;
-  for (int i = 0; i < kJoints; ++i) velocity_filter_[i].configure(butterworth2(settings.velocity_cutoff_hz, rate_hz));
+  for (int i = 0; i < kJoints; ++i) {
+    velocity_filter_[i].configure(butterworth2(settings.velocity_cutoff_hz, rate_hz));
+    torque_filter_[i].configure(butterworth2(settings.velocity_cutoff_hz, rate_hz));
+  }
   started_ = false;
   return true;
 }
 
 void MomentumObserver::reset(const LearnedModel& model, const Vec2& q, const Vec2& dq) noexcept {
   for (int i = 0; i < kJoints; ++i) velocity_filter_[i].reset(dq[i]);
+  torque_reset_pending_ = true;
   p0_ = inertiaMatrix(model.aHat(), q) * dq;
   integral_.setZero();
   r_.setZero();
@@ -81,11 +85,22 @@ Vec2 MomentumObserver::update(const LearnedModel& model, const Vec2& q, const Ve
   if (!started_) reset(model, q, dq);
   Vec2 dq_f;
   for (int i = 0; i < kJoints; ++i) dq_f[i] = velocity_filter_[i].filter(dq[i]);
+  // The applied torque passes the same low-pass as dq, so that the integral of beta and
+  // the momentum H dq_f see the same lag: otherwise every torque ripple the filtered
+  // momentum cannot follow yet (chatter under the one-cycle command delay) shows up in r.
+  Vec2 tau_f = tau_actual;
+  if (settings_.filter_torque) {
+    for (int i = 0; i < kJoints; ++i) {
+      if (torque_reset_pending_) torque_filter_[i].reset(tau_actual[i]);
+      tau_f[i] = torque_filter_[i].filter(tau_actual[i]);
+    }
+  }
+  torque_reset_pending_ = false;
   const Vec9& a = model.aHat();
   const Vec2 p = inertiaMatrix(a, q) * dq_f;
   const Mat22 c = coriolisMatrixChristoffel(a, q, dq_f);
   // beta = tau + C^T dq - g - f: dp/dt = beta + tau_ext.
-  const Vec2 beta = tau_actual + c.transpose() * dq_f - gravityTorque(a, q) - frictionOf(model, dq_f);
+  const Vec2 beta = tau_f + c.transpose() * dq_f - gravityTorque(a, q) - frictionOf(model, dq_f);
   integral_ += dt_s.cwiseProduct(beta + r_);
   r_ = settings_.gain_per_s.cwiseProduct(p - p0_ - integral_);
   return r_;

@@ -150,6 +150,7 @@ void readTrajectory(const YamlSection& s, Config* cfg) {
       if (p.has_origin) p.origin_rad = ps.vec2("origin_rad", Vec2::Zero(), Range::between(-20.0, 20.0));
       readSinusoidTerms(ps, "joint1", 0, &p);
       readSinusoidTerms(ps, "joint2", 1, &p);
+      p.validate = ps.boolean("validate", false);
       const DofMode dof = cfg->run.dof;
       if (dof == DofMode::kPitchOnly && p.term_count[1] > 0) ps.fail("joint2", "run.dof is pitch: joint 2 is held, give it no terms");
       if (dof == DofMode::kRollOnly && p.term_count[0] > 0) ps.fail("joint1", "run.dof is roll: joint 1 is held, give it no terms");
@@ -231,6 +232,7 @@ void readEstimator(const YamlSection& s, double rate_hz, EstimatorSettings* e) {
   e->momentum.gain_per_s = m.vec2("gain_per_s", e->momentum.gain_per_s, Range{0.0, 0.5 * rate_hz, true});
   e->momentum.velocity_cutoff_hz = m.number("velocity_cutoff_hz", std::min(e->momentum.velocity_cutoff_hz, 0.3 * rate_hz),
                                             Range{0.0, 0.45 * rate_hz, true});
+  e->momentum.filter_torque = m.boolean("filter_torque", e->momentum.filter_torque);
   m.finish();
   const YamlSection t = s.section("threshold");
   ThresholdSettings& th = e->post.threshold;

@@ -260,6 +260,15 @@ CycleStatus ControlCycle::step() noexcept {
   }
   ++stats_.tracking_samples;
   if (adapting) ++stats_.adapting_cycles;
+  if (phase.validate && phase_ >= 0 && phase_ < kMaxPhases && !force_test_mode_ && !trajectory_.overrideActive()) {
+    const Vec2 predicted_nm = controller_.modelTorque(traj.desired);
+    for (int i = 0; i < kJoints; ++i) {
+      const double err = out.torque_nm[i] - predicted_nm[i];
+      stats_.validation_error_sq_sum[phase_][i] += err * err;
+      stats_.validation_command_sq_sum[phase_][i] += out.torque_nm[i] * out.torque_nm[i];
+    }
+    ++stats_.validation_samples[phase_];
+  }
   if (stats_.cycles % log_every_ == 0) record(desired, traj.desired, out, volts, tau_meas, adapting);
   if (stats_.cycles % params_every_ == 0) recordParams();
   return CycleStatus::kRunning;

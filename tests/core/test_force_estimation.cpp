@@ -97,6 +97,43 @@ TEST(MomentumObserver, NeedsNoAccelerationWhileTheArmMoves) {
   EXPECT_LT(worst, 0.05);  // N m, against gravity torques of 3 N m
 }
 
+// Torque chatter at the Nyquist rate (what a one-cycle command delay does to the stiff
+// test gains) with no external force: the momentum through the 100 Hz velocity filter
+// cannot follow it, so an unfiltered torque integral leaks it into r; the torque through
+// the same filter does not.
+double worstMomentumResidualUnderChatter(bool filter_torque) {
+  const AdaptiveController c = knownModel();
+  const LearnedModel model{&c};
+  const Vec9 a = nominalParameters();
+  MomentumObserver obs;
+  MomentumObserverSettings s;  // K_O = 150/s, 100 Hz velocity cut-off
+  s.filter_torque = filter_torque;
+  EXPECT_TRUE(obs.configure(s, kRate));
+  Vec2 q(0.5, -2.0), dq(0.0, 0.0);
+  const Vec2 dt = Vec2::Constant(1.0 / kRate);
+  obs.reset(model, q, dq);
+  double worst = 0.0;
+  for (int n = 0; n < 6000; ++n) {
+    const double chatter_nm = (n % 2 == 0 ? 1.0 : -1.0) * 3.0;
+    const Vec2 tau = gravityTorque(a, q) + Vec2(0.4 * std::sin(n * 0.005) + chatter_nm, -0.5 * chatter_nm);
+    for (int k = 0; k < 10; ++k) {  // semi-implicit Euler at 30 kHz
+      const Vec2 ddq = inertiaMatrix(a, q).inverse() * (tau - coriolisTorque(a, q, dq) - gravityTorque(a, q));
+      dq += ddq / (10 * kRate);
+      q += dq / (10 * kRate);
+    }
+    const Vec2 r = obs.update(model, q, dq, tau, dt);
+    if (n > 300) worst = std::max(worst, r.cwiseAbs().maxCoeff());
+  }
+  return worst;
+}
+
+TEST(MomentumObserver, TorqueChatterDoesNotLeakWhenTheTorqueIsFilteredLikeTheVelocity) {
+  const double filtered = worstMomentumResidualUnderChatter(true);
+  const double unfiltered = worstMomentumResidualUnderChatter(false);
+  EXPECT_LT(filtered, 0.005);  // N m, against 3 N m of chatter
+  EXPECT_GT(unfiltered, 0.05);  // the cause is the mismatch, not the model
+}
+
 TEST(Postprocess, ThresholdShrinksByTheVelocityDependentAmount) {
   ThresholdSettings t;
   EXPECT_DOUBLE_EQ(velocityThreshold(t, 0.0), 2.0);

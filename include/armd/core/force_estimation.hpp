@@ -7,7 +7,8 @@
 //                       the residual through the same filter again.
 //   MomentumObserver    generalized momentum p = H(q) dq (De Luca & Mattone 2003):
 //                       r = K_O (p - p(0) - integral(tau_actual + C^T dq - g - f_hat + r) dt),
-//                       dr/dt = K_O (tau_ext - r); no acceleration needed. C is built from
+//                       dr/dt = K_O (tau_ext - r); no acceleration needed. dq and (by
+//                       default) tau_actual pass the same low-pass, so p and the integral lag alike. C is built from
 //                       the inertia parameters so that dH/dt = C + C^T (SPEC 3).
 // Then, for either, EstimatePostprocessor: velocity-dependent threshold, low-velocity
 // moving average (5-11) on a ring buffer, f = (J^T)^+ tau (3-5) guarded near cos q2 = 0,
@@ -57,6 +58,7 @@ class ResidualEstimator {
 struct MomentumObserverSettings {
   Vec2 gain_per_s = Vec2(150.0, 150.0);  // K_O: bandwidth of r, 1/K_O its time constant
   double velocity_cutoff_hz = 100.0;     // 2nd-order low-pass of dq for the momentum (encoder noise)
+  bool filter_torque = true;             // the applied torque through the same low-pass as dq
 };
 
 class MomentumObserver {
@@ -70,10 +72,12 @@ class MomentumObserver {
  private:
   MomentumObserverSettings settings_;
   SosFilter velocity_filter_[kJoints];
+  SosFilter torque_filter_[kJoints];
   Vec2 p0_ = Vec2::Zero();
   Vec2 integral_ = Vec2::Zero();
   Vec2 r_ = Vec2::Zero();
   bool started_ = false;
+  bool torque_reset_pending_ = true;
 };
 
 struct ThresholdSettings {

@@ -37,8 +37,9 @@ struct PhaseSpec {
   std::array<std::array<SinusoidTerm, kMaxSinusoidTerms>, kJoints> terms{};
   std::array<int, kJoints> term_count{{0, 0}};
   Vec2 brake_velocity = Vec2::Zero();     // kBrake: velocity at its start; decelerates at accel_rad_s2
+  bool validate = false;                  // sinusoids: the frozen model is scored along it, no adaptation
 
-  bool adapts() const { return mode == ControlMode::kTrain && type != PhaseType::kMoveTo; }
+  bool adapts() const { return mode == ControlMode::kTrain && type != PhaseType::kMoveTo && !validate; }
 };
 
 struct PhasePlan {

@@ -48,6 +48,11 @@ struct CycleStats {
   double train_dq_d_max[kJoints] = {0, 0};
   std::uint64_t adapting_cycles = 0;
   std::uint64_t pinv_damped_cycles = 0;    // force estimate used the damped pseudo-inverse
+  // Validation phases (sinusoids with validate: true): the frozen model's torque
+  // (AdaptiveController::modelTorque) against the command, per phase and joint.
+  double validation_error_sq_sum[kMaxPhases][kJoints] = {};
+  double validation_command_sq_sum[kMaxPhases][kJoints] = {};
+  std::uint64_t validation_samples[kMaxPhases] = {};
   std::uint32_t faults = kFaultNone;
   int fault_joint = -1;
   const char* fault_what = "";
