@@ -1,5 +1,8 @@
 #include "sim/sensor_path.hpp"
 
+#include <time.h>
+
+#include <cerrno>
 #include <cmath>
 
 namespace armd::sim {
@@ -29,6 +32,30 @@ bool SensorPath::faultActive(SimFault::Kind kind, int joint, double time_s) cons
     if (fault.kind == kind && fault.joint == joint && time_s >= fault.time_s) return true;
   }
   return false;
+}
+
+long SensorPath::blockIfDue(SimFault::Kind kind, double time_s) noexcept {
+  long periods = 0;
+  for (int f = 0; f < settings_.fault_count; ++f) {
+    const SimFault& fault = settings_.faults[f];
+    if (fault.kind != kind || block_done_[f] || time_s < fault.time_s) continue;
+    block_done_[f] = true;
+    if (settings_.realtime_clock) {  // the HAL's own blocking I/O, as a hung DAQ call would be
+      timespec until;
+      clock_gettime(CLOCK_MONOTONIC, &until);
+      const long ns = static_cast<long>(std::llround(fault.duration_s * 1e9));
+      until.tv_sec += ns / 1000000000L;
+      until.tv_nsec += ns % 1000000000L;
+      if (until.tv_nsec >= 1000000000L) {
+        until.tv_nsec -= 1000000000L;
+        ++until.tv_sec;
+      }
+      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &until, nullptr) == EINTR) {
+      }
+    }
+    periods += std::lround(fault.duration_s * settings_.rate_hz);
+  }
+  return periods;
 }
 
 HalResult SensorPath::read(RawInputs& in, const Vec2& q, const Wrench& ideal_fts, double time_s) noexcept {
