@@ -128,6 +128,8 @@ void MujocoBackend::updateWall() noexcept {
 }
 
 HalResult MujocoBackend::read(RawInputs& in) noexcept {
+  // A stalled read: the arm moves on under the held command (sim/sensor_path.hpp).
+  for (long k = sensors_.blockIfDue(sim::SimFault::Kind::kStall, time_s_); k > 0; --k) advance(last_volts_);
   Wrench ideal;
   if (settings_.sensors.fts_enabled) ideal = jr3Reading(settings_.sensors.fts_truth, sensorForce(), sensorMoment());
   return sensors_.read(in, q(), ideal, time_s_);
@@ -137,9 +139,7 @@ HalResult MujocoBackend::rereadCounter(int joint, std::uint32_t& raw) noexcept {
   return sensors_.rereadCounter(joint, raw, q());
 }
 
-HalResult MujocoBackend::write(const Vec2& volts) noexcept {
-  const HalResult fault = sensors_.checkWrite(time_s_);
-  if (!fault.ok) return fault;
+void MujocoBackend::advance(const Vec2& volts) noexcept {
   const double dt = 1.0 / settings_.sensors.rate_hz;
   const Vec2 torque = sensors_.commandToTorque(volts, dt);
   mjModel* m = model_.get();
@@ -156,11 +156,20 @@ HalResult MujocoBackend::write(const Vec2& volts) noexcept {
     mj_forward(m, d);  // JR3, contacts and wall force at the new state (mj_step's are the old one's)
     updateWall();
   }
+}
+
+HalResult MujocoBackend::write(const Vec2& volts) noexcept {
+  const HalResult fault = sensors_.checkWrite(time_s_);
+  if (!fault.ok) return fault;
+  for (long k = sensors_.blockIfDue(sim::SimFault::Kind::kOverrun, time_s_); k > 0; --k) advance(last_volts_);
+  last_volts_ = volts;
+  advance(volts);
   return HalResult::success();
 }
 
 void MujocoBackend::writeZero() noexcept {
   // Only records the command: the caller's cycle has ended, the arm is not advanced.
+  last_volts_.setZero();
   sensors_.clearCommand();
 }
 

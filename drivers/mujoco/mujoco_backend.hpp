@@ -74,6 +74,7 @@ class MujocoBackend final : public Hal {
   Vec2 wallSolref() const noexcept;
 
  private:
+  void advance(const Vec2& volts) noexcept;  // one control period under `volts`
   void applyForces(const Vec2& torque_nm) noexcept;
   void updateWall() noexcept;
 
@@ -84,6 +85,7 @@ class MujocoBackend final : public Hal {
   sim::SensorPath sensors_;
   sim::ExternalForceScript force_script_;
   double time_s_ = 0.0;
+  Vec2 last_volts_ = Vec2::Zero();  // what the DAC holds
   Vec3 f_hand_ = Vec3::Zero();
   Vec3 wall_force_ = Vec3::Zero();
   bool wall_active_ = false;

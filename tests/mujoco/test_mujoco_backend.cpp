@@ -218,6 +218,22 @@ TEST(MujocoBackend, InjectedFaultsAreTheSimulatedBackendsFaults) {
   EXPECT_EQ(writes, 32);  // the writes at t = 0 .. 31/3000 s < 10.5 ms
 }
 
+TEST(MujocoBackend, StalledReadMovesTheArmOnUnderTheHeldCommand) {
+  MujocoSettings s = baseSettings();
+  s.sensors.fault_count = 1;
+  s.sensors.faults[0].kind = sim::SimFault::Kind::kStall;
+  s.sensors.faults[0].time_s = 0.005;
+  s.sensors.faults[0].duration_s = 0.01;
+  MujocoBackend hal(s);
+  RawInputs in;
+  for (int n = 0; n < 20; ++n) {
+    ASSERT_TRUE(hal.read(in).ok);
+    ASSERT_TRUE(hal.write(Vec2(1.0, 0.0)).ok);
+  }
+  EXPECT_NEAR(hal.timeS(), (20 + 30) / 3000.0, 1e-12);  // 30 periods more, once
+  EXPECT_NEAR(in.sample_time_s[0], (19 + 30) / 3000.0, 1e-12);
+}
+
 LoadedConfig load(const std::vector<std::string>& overrides, const std::string& file = "config/mujoco_train.yaml") {
   LoadedConfig loaded;
   loadConfig(source(file), overrides, &loaded);
