@@ -7,6 +7,15 @@ namespace armd::mujoco {
 
 namespace {
 Vec3 vec3(const mjtNum* p) { return Vec3(p[0], p[1], p[2]); }
+
+// MuJoCo's default warning handler prints and appends to MUJOCO_LOG.TXT: I/O on the
+// control thread. Its warnings are counted in mjData::warning instead, and a diverged
+// simulation (which mj_step answers by resetting the state) is a failed write.
+void quietWarning(const char* /*message*/) {}
+
+int divergenceCount(const mjData* d) {
+  return d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number + d->warning[mjWARN_BADQACC].number;
+}
 }  // namespace
 
 Wrench jr3Reading(const FtsSettings& jr3, const Vec3& force_n, const Vec3& moment_nm) noexcept {
@@ -32,6 +41,7 @@ MujocoBackend::MujocoBackend(const MujocoSettings& settings)
   // What a run does not use, MuJoCo need not compute (a third of the step's time).
   if (!settings.sensors.fts_enabled) m->opt.disableflags |= mjDSBL_SENSOR;
   m->opt.disableflags |= mjDSBL_CONTACT;  // until the wall is in place (updateWall)
+  mju_user_warning = quietWarning;
   data_.reset(mj_makeData(m));
   mjData* d = data_.get();
   d->qpos[layout_.pitch_dof] = settings.initial_q_rad[0];
@@ -57,6 +67,7 @@ MujocoBackend::MujocoBackend(const MujocoSettings& settings)
   updateWall();
   applyForces(Vec2::Zero());
   mj_forward(m, d);
+  updateWall();
 }
 
 Vec2 MujocoBackend::wallSolref() const noexcept {
@@ -164,6 +175,9 @@ HalResult MujocoBackend::write(const Vec2& volts) noexcept {
   for (long k = sensors_.blockIfDue(sim::SimFault::Kind::kOverrun, time_s_); k > 0; --k) advance(last_volts_);
   last_volts_ = volts;
   advance(volts);
+  if (divergenceCount(data_.get()) > 0) {
+    return HalResult::failure(5, "mujoco: the simulation diverged (bad qpos/qvel/qacc), MuJoCo reset its state");
+  }
   return HalResult::success();
 }
 

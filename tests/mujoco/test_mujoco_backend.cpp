@@ -218,6 +218,17 @@ TEST(MujocoBackend, InjectedFaultsAreTheSimulatedBackendsFaults) {
   EXPECT_EQ(writes, 32);  // the writes at t = 0 .. 31/3000 s < 10.5 ms
 }
 
+TEST(MujocoBackend, DivergedSimulationIsAFailedWriteNotASilentReset) {
+  MujocoSettings s = baseSettings();
+  s.sensors.dac.range_v = 1e13;  // lets an absurd command through: qacc beyond MuJoCo's 1e10
+  s.sensors.dac.bits = 24;
+  MujocoBackend hal(s);
+  ASSERT_TRUE(hal.write(Vec2::Zero()).ok);
+  const HalResult r = hal.write(Vec2(1e300, 0.0));
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(std::string(r.what).find("diverged"), std::string::npos);
+}
+
 TEST(MujocoBackend, StalledReadMovesTheArmOnUnderTheHeldCommand) {
   MujocoSettings s = baseSettings();
   s.sensors.fault_count = 1;
