@@ -42,6 +42,7 @@ add_library(armd_core STATIC
   src/core/force_estimation.cpp
   src/core/fts_processing.cpp
   src/core/admittance.cpp
+  src/core/pitch_roll_bodies.cpp
 )
 target_include_directories(armd_core PUBLIC include)
 target_link_libraries(armd_core PUBLIC Eigen3::Eigen)
@@ -60,6 +61,7 @@ add_library(armd_runtime STATIC
   src/runtime/compliance_scoring.cpp
   src/runtime/realtime_loop.cpp
   src/runtime/command_server.cpp
+  src/runtime/input_file.cpp
   src/runtime/flight_recorder.cpp
 )
 target_include_directories(armd_runtime PUBLIC include)
@@ -75,6 +77,17 @@ target_link_libraries(armd_sim PUBLIC armd_runtime)
 option(ARMD_WITH_COMEDI "Build the Comedi/JR3 rig backends (needs libcomedi-dev)" ON)
 if(ARMD_WITH_COMEDI AND EXISTS ${PROJECT_SOURCE_DIR}/drivers/comedi/CMakeLists.txt)
   add_subdirectory(drivers/comedi)
+endif()
+
+# The MuJoCo plant (hal.backend: mujoco): drivers/mujoco, when libmujoco-dev is installed.
+option(ARMD_WITH_MUJOCO "Build the MuJoCo plant backend (needs libmujoco-dev)" ON)
+if(ARMD_WITH_MUJOCO)
+  find_package(mujoco QUIET)
+  if(mujoco_FOUND)
+    add_subdirectory(drivers/mujoco)
+  else()
+    message(STATUS "libmujoco-dev not found: building without hal.backend mujoco")
+  endif()
 endif()
 
 # --- app: the whole program behind main(), also driven by the integration tests. ---
@@ -94,6 +107,10 @@ target_link_libraries(armd_app PUBLIC armd_runtime armd_sim PRIVATE nlohmann_jso
 if(TARGET armd_comedi_real)
   target_link_libraries(armd_app PUBLIC armd_comedi_real)
   target_compile_definitions(armd_app PRIVATE ARMD_HAVE_COMEDI)
+endif()
+if(TARGET armd_mujoco)
+  target_link_libraries(armd_app PUBLIC armd_mujoco)
+  target_compile_definitions(armd_app PRIVATE ARMD_HAVE_MUJOCO)
 endif()
 
 add_executable(armd src/main.cpp)

@@ -150,6 +150,7 @@ void readTrajectory(const YamlSection& s, Config* cfg) {
       if (p.has_origin) p.origin_rad = ps.vec2("origin_rad", Vec2::Zero(), Range::between(-20.0, 20.0));
       readSinusoidTerms(ps, "joint1", 0, &p);
       readSinusoidTerms(ps, "joint2", 1, &p);
+      p.validate = ps.boolean("validate", false);
       const DofMode dof = cfg->run.dof;
       if (dof == DofMode::kPitchOnly && p.term_count[1] > 0) ps.fail("joint2", "run.dof is pitch: joint 2 is held, give it no terms");
       if (dof == DofMode::kRollOnly && p.term_count[0] > 0) ps.fail("joint1", "run.dof is roll: joint 1 is held, give it no terms");
@@ -231,6 +232,7 @@ void readEstimator(const YamlSection& s, double rate_hz, EstimatorSettings* e) {
   e->momentum.gain_per_s = m.vec2("gain_per_s", e->momentum.gain_per_s, Range{0.0, 0.5 * rate_hz, true});
   e->momentum.velocity_cutoff_hz = m.number("velocity_cutoff_hz", std::min(e->momentum.velocity_cutoff_hz, 0.3 * rate_hz),
                                             Range{0.0, 0.45 * rate_hz, true});
+  e->momentum.filter_torque = m.boolean("filter_torque", e->momentum.filter_torque);
   m.finish();
   const YamlSection t = s.section("threshold");
   ThresholdSettings& th = e->post.threshold;
@@ -424,7 +426,8 @@ void loadConfig(const std::string& path, const std::vector<std::string>& overrid
   safety.finish();
 
   const YamlSection hal = top.section("hal");
-  cfg.backend = hal.choice("backend", cfg.backend, {"sim", "comedi"});
+  cfg.backend = hal.choice("backend", cfg.backend, {"sim", "comedi", "mujoco"});
+  const bool simulated = cfg.backend == "sim" || cfg.backend == "mujoco";  // the arm's truth is known
   hal.raw("comedi");
   hal.raw("jr3");
   hal.finish();
@@ -433,15 +436,21 @@ void loadConfig(const std::string& path, const std::vector<std::string>& overrid
     out->jr3_node = out->root["hal"]["jr3"];
   }
 
-  if (cfg.backend != "sim" && cfg.estimator.enabled && cfg.estimator.reference == ForceReference::kSimTruth) {
+  if (!simulated && cfg.estimator.enabled && cfg.estimator.reference == ForceReference::kSimTruth) {
     throw ConfigError(path + ": estimator.reference: 'sim_truth' exists only in simulation; use sensor or none");
   }
-  if (cfg.backend != "sim" && out->root["sim"] && !out->root["sim"].IsNull()) {
+  if (!simulated && out->root["sim"] && !out->root["sim"].IsNull()) {
     throw ConfigError(path + ":" + std::to_string(out->root["sim"].Mark().line + 1) +
                       ": sim: a simulation section in a configuration for hal.backend " + cfg.backend);
   }
   top.raw("sim");
   out->sim_node = out->root["sim"];
+  if (cfg.backend != "mujoco" && out->root["mujoco"] && !out->root["mujoco"].IsNull()) {
+    throw ConfigError(path + ":" + std::to_string(out->root["mujoco"].Mark().line + 1) +
+                      ": mujoco: a MuJoCo section in a configuration for hal.backend " + cfg.backend);
+  }
+  top.raw("mujoco");
+  out->mujoco_node = out->root["mujoco"];
   top.finish();
 
 }
@@ -458,6 +467,11 @@ YamlSection halSubsection(LoadedConfig& loaded, const char* key, YAML::Node node
 
 YamlSection comediSection(LoadedConfig& loaded) { return halSubsection(loaded, "comedi", loaded.comedi_node); }
 YamlSection jr3Section(LoadedConfig& loaded) { return halSubsection(loaded, "jr3", loaded.jr3_node); }
+
+YamlSection mujocoSection(LoadedConfig& loaded) {
+  if (!loaded.source.effective["mujoco"].IsMap()) loaded.source.effective["mujoco"] = YAML::Node(YAML::NodeType::Map);
+  return YamlSection(loaded.source, loaded.mujoco_node, "mujoco", loaded.source.effective["mujoco"]);
+}
 
 YamlSection simSection(LoadedConfig& loaded) {
   YAML::Node eff = loaded.source.effective["sim"];
