@@ -81,12 +81,21 @@ fts:                                # the JR3, processed as SPEC 7 (validation a
   end_effector_weight_n: 4.2434
   threshold_n: 4.0
 
+safety:
+  # Rig-sized: the simulated training tracks within 0.01 rad; 0.05 rad (2.9 deg) stops a
+  # sign or wiring error before the arm has moved far, where the 0.5 rad default lets it
+  # swing 29 deg.
+  max_tracking_error_rad: 0.05
+
 hal:
   backend: comedi                   # NI PCI-6025E + LS7184s through comedilib; JR3 (docs/rig.md)
   comedi:
     device: /dev/comedi0
     ai_settle_ns: 10000             # to confirm on the rig (docs/rig.md 3.5)
-    calibration: auto
+    # The board's calibration file must exist: with the drives DISABLED or disconnected
+    # (comedi_calibrate drives both AO to 8 V), as root: comedi_calibrate -f /dev/comedi0,
+    # then armd zero --config this file (docs/rig.md 3.7).
+    calibration: required
     joint1:                         # pitch
       counter: {subdevice: 12, clock_pfi: 3, clock_edge: falling, initial_count: 0}
       current_monitor: {subdevice: 0, channel: 2, range_v: 5, aref: ground}

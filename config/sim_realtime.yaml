@@ -101,8 +101,9 @@ realtime:                           # issue 5; relaxed for a development VM that
   priority: 80
   cpu: -1
   deadline_tolerance_us: 50         # a later wake-up is a miss (the old rig's +-50 us)
-  max_consecutive_misses: 300       # the rig: 10
-  hard_limit_us: 50000              # the rig: 1000; this VM's tails reach 15-28 ms
+  max_consecutive_misses: 1000      # the rig: 10. Releases skipped after a late cycle count too.
+  hard_limit_us: 200000             # the rig: 1000. This shared 2-core VM's wake-up tails reached
+                                    # 69 and 102 ms in 10-minute runs under load (2026-12-16)
   logger_period_ms: 10
   status_period_s: 1
   socket: /tmp/armd-sim.sock        # armd ctl --socket /tmp/armd-sim.sock status

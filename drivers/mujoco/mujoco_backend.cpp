@@ -173,8 +173,8 @@ HalResult MujocoBackend::write(const Vec2& volts) noexcept {
   const HalResult fault = sensors_.checkWrite(time_s_);
   if (!fault.ok) return fault;
   for (long k = sensors_.blockIfDue(sim::SimFault::Kind::kOverrun, time_s_); k > 0; --k) advance(last_volts_);
-  last_volts_ = volts;
-  advance(volts);
+  last_volts_ = outputsBlocked() ? Vec2::Zero() : volts;  // the fatal handler zeroed: never put a command back
+  advance(last_volts_);
   if (divergenceCount(data_.get()) > 0) {
     return HalResult::failure(5, "mujoco: the simulation diverged (bad qpos/qvel/qacc), MuJoCo reset its state");
   }

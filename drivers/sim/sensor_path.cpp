@@ -23,7 +23,8 @@ std::uint32_t SensorPath::counterValue(int i, const Vec2& q) const noexcept {
   const double rel = (q[i] - encoder_zero_q_rad_[i]) / settings_.drive[i].radPerCount();
   const std::int64_t counts = static_cast<std::int64_t>(std::floor(rel));  // a count per edge passed
   const std::uint64_t mask = (std::uint64_t{1} << settings_.counter_bits) - 1;
-  return static_cast<std::uint32_t>((static_cast<std::uint64_t>(counts) + settings_.initial_count[i]) & mask);
+  return static_cast<std::uint32_t>((static_cast<std::uint64_t>(counts + jump_counts_[i]) + settings_.initial_count[i]) &
+                                    mask);
 }
 
 bool SensorPath::faultActive(SimFault::Kind kind, int joint, double time_s) const noexcept {
@@ -63,6 +64,13 @@ HalResult SensorPath::read(RawInputs& in, const Vec2& q, const Wrench& ideal_fts
     if (faultActive(SimFault::Kind::kReadError, i, time_s)) return HalResult::failure(5, "sim: injected counter read error");
   }
   for (int i = 0; i < kJoints; ++i) {
+    jump_counts_[i] = 0;
+    for (int f = 0; f < settings_.fault_count; ++f) {
+      const SimFault& fault = settings_.faults[f];
+      if (fault.kind == SimFault::Kind::kEncoderJump && fault.joint == i && time_s >= fault.time_s) {
+        jump_counts_[i] += fault.spike_counts;
+      }
+    }
     in.counter[i] = counterValue(i, q);
     if (faultActive(SimFault::Kind::kEncoderStuck, i, time_s)) {
       if (!stuck_[i]) stuck_value_[i] = in.counter[i];

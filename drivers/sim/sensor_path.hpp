@@ -34,7 +34,10 @@ struct AdcSettings {
 //             the same deadline supervision sees it on both. The simulated arm moves in
 //             whole control periods: duration_s is rounded to the nearest.
 struct SimFault {
-  enum class Kind { kEncoderSpike, kEncoderStuck, kNanCurrent, kReadError, kWriteError, kFtsError, kStall, kOverrun };
+  enum class Kind {
+    kEncoderSpike, kEncoderStuck, kNanCurrent, kReadError, kWriteError, kFtsError, kStall, kOverrun,
+    kEncoderJump,  // from time_s the counter is off by spike_counts for good (lost counts): re-reads see it too
+  };
   Kind kind = Kind::kEncoderSpike;
   double time_s = 0.0;
   int joint = 0;
@@ -105,6 +108,7 @@ class SensorPath {
   Vec2 applied_torque_ = Vec2::Zero();
   bool spike_done_[kMaxSimFaults] = {};
   bool block_done_[kMaxSimFaults] = {};
+  std::int64_t jump_counts_[kJoints] = {0, 0};  // kEncoderJump offsets in force
   std::uint32_t stuck_value_[kJoints] = {0, 0};
   bool stuck_[kJoints] = {false, false};
 };

@@ -89,7 +89,7 @@ SimSettings readSimSettings(const YamlSection& s, const Config& config) {
     const std::string type =
         faults[f].choice("type", "encoder_spike",
                          {"encoder_spike", "encoder_stuck", "nan_current", "read_error", "write_error", "fts_error",
-                          "stall", "overrun"});
+                          "stall", "overrun", "encoder_jump"});
     fault.kind = type == "encoder_stuck" ? SimFault::Kind::kEncoderStuck
                : type == "nan_current"   ? SimFault::Kind::kNanCurrent
                : type == "read_error"    ? SimFault::Kind::kReadError
@@ -97,6 +97,7 @@ SimSettings readSimSettings(const YamlSection& s, const Config& config) {
                : type == "fts_error"     ? SimFault::Kind::kFtsError
                : type == "stall"         ? SimFault::Kind::kStall
                : type == "overrun"       ? SimFault::Kind::kOverrun
+               : type == "encoder_jump"  ? SimFault::Kind::kEncoderJump
                                          : SimFault::Kind::kEncoderSpike;
     fault.time_s = faults[f].requiredNumber("time_s", Range::nonNegative());
     fault.joint = faults[f].integer("joint", 1, Range::between(1, kJoints)) - 1;

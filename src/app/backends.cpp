@@ -94,6 +94,10 @@ class MujocoArm final : public Backend {
     }
   }
   const PlantTruth* truth() const override { return &truth_; }
+  bool zeroOutputs(std::vector<std::string>* out, std::string* /*error*/) const override {
+    out->push_back("hal.backend mujoco: the simulated arm has no outputs to zero");
+    return true;
+  }
 
  private:
   static constexpr double kDryFrictionBandNodes = 3.0;

@@ -15,6 +15,12 @@ void admittanceTimeConstants(double m, double c, double k, double* slow_s, doubl
   *fast_s = 2.0 * m / (c + root);
 }
 
+double admittanceStepNumber(double m, double c, double k, double dt_s) {
+  const double disc = c * c - 4.0 * m * k;
+  const double fastest = disc >= 0.0 ? (c + std::sqrt(disc)) / (2.0 * m) : std::sqrt(k / m);  // |s| of the fast mode
+  return dt_s * fastest;  // with k = 0: dt c / m
+}
+
 bool Admittance::configure(const AdmittanceSettings& s) {
   if (!(s.mass_kg.minCoeff() > 0.0) || !(s.damping_ns_m.minCoeff() >= 0.0) || !(s.stiffness_n_m.minCoeff() >= 0.0) ||
       !(s.max_deflection_m > 0.0) || !(s.max_speed_m_s > 0.0) || !(s.ramp_s >= 0.0)) {
@@ -36,7 +42,7 @@ void Admittance::setParameters(const Vec3& m, const Vec3& c, const Vec3& k) noex
 void Admittance::reset(const DesiredState& nominal) noexcept {
   deflection_.setZero();
   rate_.setZero();
-  accel_prev_.setZero();
+  force_prev_.setZero();
   q_d_ = nominal.q;
   q_d_prev_nominal_ = nominal.q;
   dq_d_prev_ = nominal.dq;
@@ -67,15 +73,25 @@ AdmittanceOutput Admittance::update(const DesiredState& nominal, const Vec3& for
   if (!f.allFinite()) f.setZero();
   out.force_used_n = f;
 
-  // (5-2): deflection dynamics, trapezoidal in the acceleration and the rate.
-  const Vec3 accel = (f - settings_.damping_ns_m.cwiseProduct(rate_) - settings_.stiffness_n_m.cwiseProduct(deflection_))
-                         .cwiseQuotient(settings_.mass_kg);
-  Vec3 rate = rate_ + 0.5 * dt_s * (accel + accel_prev_);
+  // (5-2): m a + c v + k d = f per axis, one step of the trapezoidal rule: the
+  // accelerations at both ends of the step, the new one at the new state,
+  //   v1 = v0 + h/2 (a0 + a1),  d1 = d0 + h/2 (v0 + v1),
+  // solved for v1 in closed form (implicit, A-stable; admittanceStepNumber).
+  Vec3 rate, deflection;
+  const double h = dt_s;
+  for (int k = 0; k < 3; ++k) {
+    const double m = settings_.mass_kg[k], c = settings_.damping_ns_m[k], kk = settings_.stiffness_n_m[k];
+    const double v0 = rate_[k], d0 = deflection_[k];
+    const double a0 = (force_prev_[k] - c * v0 - kk * d0) / m;
+    rate[k] = (v0 + 0.5 * h * a0 + 0.5 * h / m * (f[k] - kk * d0 - 0.5 * kk * h * v0)) /
+              (1.0 + 0.5 * h * c / m + 0.25 * h * h * kk / m);
+    deflection[k] = d0 + 0.5 * h * (v0 + rate[k]);
+  }
   if (rate.norm() > settings_.max_speed_m_s) {
     rate *= settings_.max_speed_m_s / rate.norm();
     out.clamped = true;
   }
-  Vec3 deflection = deflection_ + 0.5 * dt_s * (rate + rate_);
+  if (out.clamped) deflection = deflection_ + 0.5 * h * (rate + rate_);  // with the limited rate
   if (deflection.norm() > settings_.max_deflection_m) {
     deflection *= settings_.max_deflection_m / deflection.norm();
     const double outward = rate.dot(deflection.normalized());
@@ -142,8 +158,6 @@ AdmittanceOutput Admittance::update(const DesiredState& nominal, const Vec3& for
     out.clamped = true;
   }
 
-  const Vec3 accel_now = (f - settings_.damping_ns_m.cwiseProduct(rate) - settings_.stiffness_n_m.cwiseProduct(deflection))
-                             .cwiseQuotient(settings_.mass_kg);
   if (!q_d.allFinite() || !dq_out.allFinite() || !deflection.allFinite() || !rate.allFinite()) {
     // Never hand the controller a non-finite target: stay on the nominal.
     reset(nominal);
@@ -162,7 +176,7 @@ AdmittanceOutput Admittance::update(const DesiredState& nominal, const Vec3& for
   }
   deflection_ = deflection;
   rate_ = rate;
-  accel_prev_ = accel_now;
+  force_prev_ = f;
   q_d_ = q_d;
   q_d_prev_nominal_ = nominal.q;
   dq_d_prev_ = dq_out;

@@ -57,6 +57,8 @@ void readState(const YamlSection& s, JointStateSettings* st) {
   if (st->velocity_smoothing >= 1.0) s.fail("velocity_smoothing", "must be below 1");
   st->glitch_accel_limit_rad_s2 = s.number("glitch_accel_limit_rad_s2", st->glitch_accel_limit_rad_s2, Range::positive());
   st->glitch_max_rereads = s.integer("glitch_max_rereads", st->glitch_max_rereads, Range::between(0, 16));
+  st->glitch_is_motion = s.choice("glitch_response", st->glitch_is_motion ? "motion" : "fault", {"fault", "motion"}) ==
+                         "motion";
   s.finish();
 }
 
@@ -402,6 +404,18 @@ void loadConfig(const std::string& path, const std::vector<std::string>& overrid
   cfg.compliance.admittance.soft_limit_rad = cfg.arm.soft_limit_rad;
   cfg.compliance.admittance.pinv_min_singular_m = cfg.estimator.post.pinv_min_singular_m;
   cfg.compliance.admittance.pinv_damping_m = cfg.estimator.post.pinv_damping_m;
+  if (cfg.compliance.enabled) {  // the trapezoidal admittance step must resolve the fastest mode
+    const AdmittanceSettings& a = cfg.compliance.admittance;
+    for (int k = 0; k < 3; ++k) {
+      const double n = admittanceStepNumber(a.mass_kg[k], a.damping_ns_m[k], a.stiffness_n_m[k], 1.0 / cfg.run.rate_hz);
+      if (n >= 1.0) {
+        compliance.fail(
+            "damping_ns_m", "axis " + std::to_string(k) + ": dt |s| of the fastest mode is " + std::to_string(n) +
+                                " at run.rate_hz (dt c/m for k = 0); the trapezoidal step needs < 1: raise mass_kg, "
+                                "lower damping_ns_m / stiffness_n_m, or raise the rate");
+      }
+    }
+  }
   if (cfg.compliance.enabled && cfg.compliance.source == ComplianceSource::kSensor && !cfg.fts.enabled) {
     compliance.fail("source", "'sensor' needs fts.enabled: true");
   }

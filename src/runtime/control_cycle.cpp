@@ -151,7 +151,12 @@ CycleStatus ControlCycle::readJoints(const RawInputs& in, Vec2* q, Vec2* dt) noe
       const double accel = estimator_.rawAcceleration(i, qi, (*dt)[i]);
       const bool plausible = std::abs(accel) <= config_.state.glitch_accel_limit_rad_s2;
       if (plausible || attempt >= config_.state.glitch_max_rereads) {
-        // As on the old rig, a jump that survives every re-read is taken as real motion.
+        // A jump that survives every re-read: lost counts, a loose connector or a real hit.
+        // A fault unless state_estimation.glitch_response is motion (the old rig's choice).
+        if (!plausible && !config_.state.glitch_is_motion) {
+          return fault(kFaultEncoderJump, i, "encoder jump survived every re-read (state_estimation.glitch_response)", 0,
+                       CycleStatus::kSafetyStop);
+        }
         if (!plausible) ++stats_.encoder_glitches_kept;
         unwrap_[i] = trial;
         (*q)[i] = qi;
@@ -208,6 +213,7 @@ CycleStatus ControlCycle::stepOnce() noexcept {
     rec.sample_time_s[i] = in.sample_time_s[i];
   }
   rec.t_s = first_sample_ ? 0.0 : in.sample_time_s[0] - start_time_s_;
+  if (!first_sample_) t_s_ = rec.t_s;  // a stop in this cycle is reported at this sample's time
 
   Vec2 q, dt;
   const CycleStatus joints = readJoints(in, &q, &dt);

@@ -20,7 +20,8 @@ TEST(ComediBackend, StepAllocatesNothing) {
     LoadedConfig loaded;
     const ComediSettings settings = test::loadSettings(
         &loaded, {"trajectory.phases.1.duration_s=30", "run.control_log_rate_hz=3000", "fts.enabled=true",
-                  std::string("hal.jr3.driver=") + driver, "hal.jr3.tare_samples=10"});
+                  std::string("hal.jr3.driver=") + driver, "hal.jr3.tare_samples=10",
+                  "hal.comedi.heartbeat.enabled=true"});  // the heartbeat's INSN_BITS in every list
     const sim::SimSettings sim_settings = sim::readSimSettings(simSection(loaded), loaded.config);
     fake::setVirtualTimeS(0.0);
     std::string error;
@@ -58,6 +59,7 @@ TEST(ComediBackend, StepAllocatesNothing) {
     EXPECT_GT(steps, 90000u) << driver;
     EXPECT_EQ(cycle.stats().encoder_rereads, 1u) << driver;
     EXPECT_EQ(armd::test::allocationCount() - before, 0u) << driver << ": heap allocations in the real-time path";
+    EXPECT_GE(daq.dio_transitions[2][0], steps) << driver;  // the heartbeat toggled every cycle
   }
 }
 

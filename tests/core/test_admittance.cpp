@@ -45,6 +45,72 @@ TEST(Admittance, DeflectionFollowsTheAnalyticMassSpringDamper) {
   EXPECT_NEAR(fast, 0.0503, 0.001);
 }
 
+// The deflection integrator is the trapezoidal rule: second order. A smooth push on a fast
+// axis (m = 1 kg, c = 30 N s/m, k = 200 N/m) against a fine RK4 reference: halving dt
+// divides the error by about 4 (explicit Euler, or averaging only the force, gives 2).
+TEST(Admittance, DeflectionIntegratorIsSecondOrder) {
+  const double m = 1.0, c = 30.0, k = 200.0, f_peak = 2.0, rise_s = 0.1, end_s = 0.3;
+  auto force = [&](double t) { return t < rise_s ? f_peak * std::pow(std::sin(0.5 * M_PI * t / rise_s), 2) : f_peak; };
+  // Reference: RK4 at 1 us.
+  double x = 0.0, v = 0.0;
+  const double h_ref = 1e-6;
+  auto accel = [&](double t, double xx, double vv) { return (force(t) - c * vv - k * xx) / m; };
+  for (double t = 0.0; t < end_s - 0.5 * h_ref; t += h_ref) {
+    const double k1x = v, k1v = accel(t, x, v);
+    const double k2x = v + 0.5 * h_ref * k1v, k2v = accel(t + 0.5 * h_ref, x + 0.5 * h_ref * k1x, v + 0.5 * h_ref * k1v);
+    const double k3x = v + 0.5 * h_ref * k2v, k3v = accel(t + 0.5 * h_ref, x + 0.5 * h_ref * k2x, v + 0.5 * h_ref * k2v);
+    const double k4x = v + h_ref * k3v, k4v = accel(t + h_ref, x + h_ref * k3x, v + h_ref * k3v);
+    x += h_ref / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
+    v += h_ref / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+  }
+  auto error = [&](double dt) {
+    AdmittanceSettings s = stepSettings();
+    s.mass_kg = Vec3::Constant(m);
+    s.damping_ns_m = Vec3::Constant(c);
+    s.stiffness_n_m = Vec3::Constant(k);
+    s.max_speed_m_s = 10.0;
+    s.max_joint_speed_rad_s = 100.0;
+    s.max_joint_accel_rad_s2 = 1e6;
+    Admittance a;
+    EXPECT_TRUE(a.configure(s));
+    const DesiredState nominal = at(Vec2(0.0, -M_PI));
+    a.reset(nominal);
+    AdmittanceOutput out;
+    const int steps = static_cast<int>(std::lround(end_s / dt));
+    for (int n = 1; n <= steps; ++n) out = a.update(nominal, Vec3(0.0, force(n * dt), 0.0), true, dt);
+    EXPECT_FALSE(out.clamped);
+    return std::abs(out.deflection_m[1] - x);
+  };
+  const double e1 = error(1e-3), e2 = error(5e-4), e3 = error(2.5e-4);
+  EXPECT_GT(x, 0.008);  // 8.4 mm: the push did deflect it
+  EXPECT_LT(e1, 1e-5 * x * 100);
+  EXPECT_NEAR(e1 / e2, 4.0, 0.4) << e1 << " " << e2;
+  EXPECT_NEAR(e2 / e3, 4.0, 0.4) << e2 << " " << e3;
+}
+
+TEST(Admittance, StepNumberIsDtTimesTheFastestMode) {
+  EXPECT_NEAR(admittanceStepNumber(100.0, 2000.0, 0.0, 1.0 / 3000), 2000.0 / 100 / 3000, 1e-15);  // dt c / m
+  // Defaults: fast mode 1 / 0.0503 s = 19.9 /s -> 0.0066 at 3 kHz.
+  EXPECT_NEAR(admittanceStepNumber(100.0, 2000.0, 200.0, 1.0 / 3000), 1.0 / 0.05025 / 3000, 1e-4);
+  // Underdamped: |s| = sqrt(k / m).
+  EXPECT_NEAR(admittanceStepNumber(1.0, 0.0, 400.0, 0.01), 0.2, 1e-12);
+  // The step number governs the discrete pole z = (1 - n/2) / (1 + n/2) of the fast mode:
+  // c/m = 6000 /s at 3 kHz is n = 2, z = 0 -- the config refuses n >= 1 (z <= 1/3).
+  AdmittanceSettings s = stepSettings();
+  s.mass_kg = Vec3::Constant(1.0);
+  s.damping_ns_m = Vec3::Constant(6000.0);
+  s.stiffness_n_m = Vec3::Zero();
+  s.max_speed_m_s = 100.0;
+  Admittance a;
+  ASSERT_TRUE(a.configure(s));
+  const DesiredState nominal = at(Vec2(0.0, -M_PI));
+  a.reset(nominal);
+  a.update(nominal, Vec3(0.0, 6.0, 0.0), true, kDt);
+  const double v1 = a.update(nominal, Vec3(0.0, 6.0, 0.0), true, kDt).deflection_rate_m_s[1];
+  // v -> f / c = 1 mm/s; with z = 0 the implicit step lands on it at once, no overshoot.
+  EXPECT_NEAR(v1, 6.0 / 6000.0, 1e-9);
+}
+
 TEST(Admittance, InverseKinematicsRoundTripAndNoDriftWithoutForce) {
   Admittance a;
   ASSERT_TRUE(a.configure(stepSettings()));

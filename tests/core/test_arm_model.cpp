@@ -47,11 +47,32 @@ TEST(ArmModel, ControlRegressorUsesReferenceVelocityInOneFactor) {
     const RandomState s = randomState(rng);
     // With dq_r = dq and ddq_r = ddq, (A-18) is.
     EXPECT_LT((regressorControl(s.q, s.dq, s.dq, s.ddq) - regressorEstimation(s.q, s.dq, s.ddq)).norm(), 1e-15);
-    const Mat29 y = regressorControl(s.q, s.dq, s.dq_r, s.ddq);
+    // Which factor is the reference velocity, measured rather than restated: the velocity
+    // terms of Y(q, dq, dq_r, 0) b are bilinear in (dq, dq_r), so their mixed second
+    // difference in (dq_i, dq_r_j) is the coefficient of dq_i dq_r_j. SPEC 3: row 1
+    // has b5 c2 s2 dq1 dq_r2 and b6 c2 dq2 dq_r2, row 2 has b7 c2 s2 dq1 dq_r1, nothing else.
+    Vec9 b;
+    for (int k = 0; k < 9; ++k) b[k] = 0.5 + 0.37 * k;  // every column visible and distinct
     const double c2 = std::cos(s.q[1]), s2 = std::sin(s.q[1]);
-    EXPECT_DOUBLE_EQ(y(0, 4), c2 * s2 * s.dq[0] * s.dq_r[1]);
-    EXPECT_DOUBLE_EQ(y(0, 5), c2 * s.dq[1] * s.dq_r[1]);
-    EXPECT_DOUBLE_EQ(y(1, 6), c2 * s2 * s.dq[0] * s.dq_r[0]);
+    auto tau = [&](const Vec2& dq, const Vec2& dq_r) { return (regressorControl(s.q, dq, dq_r, Vec2::Zero()) * b).eval(); };
+    Mat22 mixed[2];  // [row](i, j): coefficient of dq_i dq_r_j
+    for (int i = 0; i < 2; ++i) {
+      for (int j = 0; j < 2; ++j) {
+        const Vec2 ei = Vec2::Unit(i) * s.dq.norm(), ej = Vec2::Unit(j) * s.dq_r.norm();
+        const Vec2 d = (tau(ei, ej) - tau(ei, Vec2::Zero()) - tau(Vec2::Zero(), ej) + tau(Vec2::Zero(), Vec2::Zero())) /
+                       (s.dq.norm() * s.dq_r.norm());
+        mixed[0](i, j) = d[0];
+        mixed[1](i, j) = d[1];
+      }
+    }
+    Mat22 expected0, expected1;
+    expected0 << 0.0, b[4] * c2 * s2, 0.0, b[5] * c2;
+    expected1 << b[6] * c2 * s2, 0.0, 0.0, 0.0;
+    EXPECT_LT((mixed[0] - expected0).norm(), 1e-12);
+    EXPECT_LT((mixed[1] - expected1).norm(), 1e-12);
+    // No velocity term without a reference velocity, none without a measured one.
+    EXPECT_LT((tau(s.dq, Vec2::Zero()) - tau(Vec2::Zero(), Vec2::Zero())).norm(), 1e-15);
+    EXPECT_LT((tau(Vec2::Zero(), s.dq_r) - tau(Vec2::Zero(), Vec2::Zero())).norm(), 1e-15);
     (void)a;
   }
 }

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <random>
 
@@ -185,13 +186,37 @@ TEST(Postprocess, LowVelocityAverageRestartsWhenEnteringTheRegime) {
 
 TEST(Postprocess, NearTheSingularityTheForceStaysFinite) {
   EstimatePostprocessor post;
-  post.configure(PostprocessSettings{}, kRate);
-  for (double q2 : {M_PI / 2, -M_PI / 2 + 1e-12}) {
-    const EstimateStages out = post.update(Vec2(2.0, 1.0), Vec2::Zero(), translationalJacobian(kLinks, Vec2(0.2, q2)));
+  const PostprocessSettings settings;  // sigma_0 = lambda = 0.02 m
+  post.configure(settings, kRate);
+  const Vec2 tau(2.0, 1.0);
+  const double lambda = settings.pinv_damping_m, sigma0 = settings.pinv_min_singular_m;
+  // At q2 = +-pi/2 both columns of J point the same way: J = u w^T with w = (l1, +-l2), rank 1,
+  // smallest singular value 0, so the damping is at its full lambda and (3-5) gives exactly
+  // F = u (w . tau) / (|w|^2 + lambda^2): 6.155 N and 1.227 N here.
+  for (double sign : {1.0, -1.0}) {
+    const double q2 = sign * M_PI / 2;
+    const EstimateStages out = post.update(tau, Vec2::Zero(), translationalJacobian(kLinks, Vec2(0.2, q2)));
+    const Vec2 w(kLinks.l1_m, sign * kLinks.l2_m);
+    const double exact = std::abs(w.dot(tau)) / (w.squaredNorm() + lambda * lambda);
     EXPECT_TRUE(out.damped);
-    EXPECT_TRUE(out.force_n.allFinite());
-    EXPECT_LT(out.force_n.norm(), 2.0 * 2.3 / (2 * 0.01));  // bounded by |tau| / (2 lambda)
+    EXPECT_NEAR(out.force_n.norm(), exact, 1e-6 * exact) << q2;
   }
+  EXPECT_NEAR(std::abs(Vec2(kLinks.l1_m, kLinks.l2_m).dot(tau)) / (0.194 * 0.194 + 0.259 * 0.259 + lambda * lambda),
+              6.155, 1e-3);
+  // Everywhere near it: with the damping growing as lambda^2 (1 - sigma^2 / sigma0^2), the
+  // gain of a singular direction is sigma / (sigma^2 + lambda^2 (1 - sigma^2/sigma0^2)),
+  // which for lambda = sigma0 is sigma / sigma0^2 <= 1 / sigma0, reached at the edge of the
+  // damped band. So |F| <= |tau| / sigma0 = 112 N (not |tau| / (2 lambda) = 56 N, the bound
+  // of a constant damping), and the sweep comes within 1 % of it: the bound is the real one.
+  double worst_gain = 0.0;
+  for (double q2 = M_PI / 2 - 0.3; q2 <= M_PI / 2 + 0.3; q2 += 2e-5) {
+    const Mat32 j = translationalJacobian(kLinks, Vec2(0.2, q2));
+    const Mat32 pinv = transposePseudoInverse(j, sigma0, lambda).value;
+    const double gain = (pinv.transpose() * pinv).eigenvalues().real().maxCoeff();
+    worst_gain = std::max(worst_gain, std::sqrt(gain));
+  }
+  EXPECT_LE(worst_gain, 1.0 / sigma0 * (1.0 + 1e-9));
+  EXPECT_GE(worst_gain, 0.99 / sigma0);
 }
 
 TEST(Fts, ChainMapsKnownSensorForcesToTheWorldAtSeveralPoses) {

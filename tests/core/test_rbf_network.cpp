@@ -71,12 +71,27 @@ TEST(RbfNetwork, LearnsAStaticMapByGradientDescent) {
 }
 
 TEST(RbfNetwork, CountsOutOfRangeVisitsAndSaturates) {
-  RbfNetwork net = makeNet();
+  RbfNetwork net = makeNet();  // h = 10, nodes k = -5..5 (index 0..10): |v| <= 0.5 rad/s
+  const int edge = net.nodeCount() - 1;
+  // 0.9 rad/s is x = 9, saturated to k = 5: the edge node takes the whole rate
+  // -gamma g s = -10 with g = 1, half of it in this first trapezoidal step: -0.05.
   net.adapt(0.9, 1.0, 10.0, 0.01);
-  net.adapt(-2.0, 1.0, 10.0, 0.01);
+  EXPECT_EQ(net.outOfRangeVisits(), 1u);
+  EXPECT_DOUBLE_EQ(net.coefficient(edge), -0.05);
+  net.resetIntegrator();
+  net.adapt(-2.0, 1.0, 10.0, 0.01);  // the other edge, k = -5
   EXPECT_EQ(net.outOfRangeVisits(), 2u);
-  EXPECT_NE(net.coefficient(net.nodeCount() - 1), 0.0);
-  EXPECT_NE(net.coefficient(0), 0.0);
+  EXPECT_DOUBLE_EQ(net.coefficient(0), -0.05);
+  EXPECT_DOUBLE_EQ(net.coefficient(edge), -0.05);  // the reset dropped the previous rate
+  for (int n = 1; n < edge; ++n) EXPECT_EQ(net.coefficient(n), 0.0) << n;
+  // Inside the lattice: not counted.
+  net.resetIntegrator();
+  net.adapt(0.45, 1.0, 10.0, 0.01);  // x = 4.5: nodes k = 4 and 5, weight 0.5 each
+  EXPECT_EQ(net.outOfRangeVisits(), 2u);
+  EXPECT_DOUBLE_EQ(net.coefficient(edge - 1), -0.025);
+  EXPECT_DOUBLE_EQ(net.coefficient(edge), -0.075);
+  EXPECT_DOUBLE_EQ(net.evaluate(0.9), net.coefficient(edge));  // evaluated saturated as well
+  EXPECT_DOUBLE_EQ(net.evaluate(-2.0), net.coefficient(0));
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include "../support/test_util.hpp"
 #include "armd/runtime/command_server.hpp"
 #include "armd/runtime/control_cycle.hpp"
+#include "armd/runtime/plan_report.hpp"
 
 namespace armd {
 namespace {
@@ -17,6 +18,7 @@ namespace {
 using test::exists;
 using test::readFile;
 using test::runArmdBinary;
+using test::sourcePath;
 using test::TempDir;
 
 YAML::Node summaryOf(const std::string& dir) { return YAML::LoadFile(dir + "/summary.json"); }
@@ -83,7 +85,12 @@ TEST(Cli, TrainingOnTheSimulatedArmConvergesWithinFivePercent) {
   EXPECT_GT(s["friction_velocity_range_rad_s"]["joint1"][1].as<double>(), 0.9);
   EXPECT_FALSE(s["excitation"]["train"]["poorly_exciting"].as<bool>());
   EXPECT_EQ(s["log"]["dropped"].as<int>(), 0);
-  EXPECT_EQ(s["cycles"].as<long>(), 1807501);
+  // One cycle per period of the plan, and the last one that sees it end (not a pinned number).
+  LoadedConfig loaded;
+  loadConfig(sourcePath("config/sim_train.yaml"), {}, &loaded);
+  const double planned_s = analyzePlan(loaded.config).planned_duration_s;
+  EXPECT_NEAR(s["cycles"].as<double>(), planned_s * loaded.config.run.rate_hz + 1, 1.0);
+  EXPECT_NEAR(s["cycles"].as<double>(), s["sim_time_s"].as<double>() * loaded.config.run.rate_hz + 1, 1.0);
   // control.csv: a header plus one row per logged cycle (100 Hz), complete to the end.
   const std::string csv = readFile(dir / "control.csv");
   EXPECT_EQ(csv.rfind("t_s,phase,adapting,q_d1_rad", 0), 0u);
@@ -437,12 +444,18 @@ TEST(CliRealtime, EnforcePolicyWithoutPrivilegesExitsThree) {
   if (geteuid() != 0) GTEST_SKIP() << "needs root to drop to an unprivileged user";
   TempDir dir;
   std::system(("chmod 777 " + dir.path()).c_str());
+  ASSERT_EQ(std::system(("cp '" + std::string(ARMD_BINARY) + "' '" + sourcePath("config/sim_realtime.yaml") + "' '" +
+                         dir.path() + "' && chmod 755 '" + dir / "armd" + "' && chmod 644 '" + dir / "sim_realtime.yaml" + "'")
+                            .c_str()),
+            0);
   const pid_t child = fork();
   if (child == 0) {
     if (setgid(65534) != 0 || setuid(65534) != 0) _exit(10);
-    const std::string cmd = "cd '" + std::string(ARMD_SOURCE_DIR) + "' && exec '" + ARMD_BINARY +
-                            "' --config config/sim_realtime.yaml --set realtime.policy=enforce --set realtime.socket=" +
-                            dir / "s.sock" + " --log-dir " + dir / "run" + " > " + dir / "out.txt" + " 2>&1";
+    // Everything the unprivileged user runs is copied to the world-readable directory: the
+    // checkout may sit where uid 65534 cannot enter (CI clones inside a 0700 directory).
+    const std::string cmd = "cd '" + dir.path() + "' && exec ./armd --config sim_realtime.yaml --set "
+                            "realtime.policy=enforce --set realtime.socket=" + dir / "s.sock" + " --log-dir " +
+                            dir / "run" + " > " + dir / "out.txt" + " 2>&1";
     execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
@@ -505,7 +518,7 @@ void expectStallStop(const std::string& config, const std::string& extra) {
   const auto r = runArmdBinary("--config " + config + " --log-dir " + dir.path() +
                                " --set 'sim.faults=[{type: stall, time_s: 3, duration_s: 0.03}]'" + extra);
   EXPECT_EQ(r.exit_code, 4) << r.output;
-  EXPECT_NE(r.output.find("safety stop at t = 3.0"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("safety stop at t = 3.030 s"), std::string::npos) << r.output;  // the stalled sample
   EXPECT_NE(r.output.find("deadline policy: sample interval beyond one period plus realtime.hard_limit_us"),
             std::string::npos)
       << r.output;

@@ -90,8 +90,32 @@ TEST(ControlCycleFaults, EncoderSpikeIsRejectedByReReading) {
   EXPECT_LT(rig.cycle->stats().tracking_max[0], 1e-3);  // the spike never reached the controller
 }
 
+TEST(ControlCycleFaults, JumpThatSurvivesEveryReReadIsAFaultUnlessTakenAsMotion) {
+  {
+    Rig rig("{type: encoder_jump, time_s: 4, joint: 2, spike_counts: 50000}");
+    EXPECT_EQ(rig.run(), CycleStatus::kSafetyStop);
+    EXPECT_TRUE(rig.cycle->stats().faults & kFaultEncoderJump);
+    EXPECT_EQ(rig.cycle->stats().fault_joint, 1);
+    EXPECT_NEAR(rig.hal->timeS(), 4.0, 1.5 / 3000);       // on the cycle that saw it
+    EXPECT_EQ(rig.cycle->stats().encoder_rereads, 4u);    // after every re-read
+    EXPECT_EQ(rig.hal->lastCommandVolts(), Vec2::Zero());
+  }
+  {
+    SimRig rig("config/sim_train.yaml", {"trajectory.phases.1.duration_s=20", "state_estimation.glitch_response=motion",
+                                         "sim.faults=[{type: encoder_jump, time_s: 4, joint: 2, spike_counts: 50}]"});
+    CycleStatus status = CycleStatus::kRunning;
+    rig.runUntil(6.0, &status);
+    EXPECT_EQ(status, CycleStatus::kRunning);  // 50 counts = 54 urad, taken as motion and tracked out
+    // The jump's sample and the two after it, while the smoothed velocity recovers.
+    EXPECT_EQ(rig.cycle->stats().encoder_glitches_kept, 3u);
+  }
+}
+
 TEST(ControlCycleFaults, StuckEncoderStopsOnSaturationBeforeTheArmRunsAway) {
-  Rig rig("{type: encoder_stuck, time_s: 5, joint: 1}");
+  // The frozen reading looks like a jump too; taken as motion here, the saturation check
+  // is what stops it (with the default glitch_response the jump fault stops it first).
+  SimRig rig("config/sim_train.yaml", {"trajectory.phases.1.duration_s=20", "state_estimation.glitch_response=motion",
+                                       "sim.faults=[{type: encoder_stuck, time_s: 5, joint: 1}]"});
   Vec2 q_before;
   // Run to the fault, note the true pose, then to the stop.
   while (rig.hal->timeS() < 5.0) ASSERT_EQ(rig.cycle->step(), CycleStatus::kRunning);

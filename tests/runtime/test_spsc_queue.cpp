@@ -32,10 +32,27 @@ TEST(SpscQueue, KeepsOrderAndReportsFullAndEmpty) {
 }
 
 TEST(SpscQueue, IndicesAreOnSeparateCacheLines) {
-  static_assert(alignof(SpscQueue<ControlRecord>) >= kCacheLine);
+  static_assert(std::is_standard_layout_v<SpscQueue<ControlRecord>>);  // offsetof is defined
+  static_assert(alignof(SpscQueue<ControlRecord>) >= kCacheLine);      // lines of the object are lines of memory
   static_assert(std::is_trivially_copyable_v<ControlRecord>);
   static_assert(std::is_trivially_copyable_v<ParamsRecord>);
-  SUCCEED();
+  constexpr auto l = SpscQueue<ControlRecord>::layout();
+  auto line = [](std::size_t offset) { return offset / kCacheLine; };
+  // The producer's index and its cached copy of the consumer's share one line; the
+  // consumer's pair another; the drop counter a third; the read-only fields (slots_,
+  // buffer_) none of them.
+  EXPECT_EQ(line(l.head), line(l.tail_cache));
+  EXPECT_EQ(line(l.tail), line(l.head_cache));
+  EXPECT_NE(line(l.head), line(l.tail));
+  EXPECT_NE(line(l.dropped), line(l.head));
+  EXPECT_NE(line(l.dropped), line(l.tail));
+  for (std::size_t shared : {l.slots, l.buffer}) {
+    EXPECT_NE(line(shared), line(l.head));
+    EXPECT_NE(line(shared), line(l.tail));
+  }
+  EXPECT_EQ(l.size % kCacheLine, 0u);  // an array of queues would not share lines either
+  SpscQueue<ControlRecord> q(4);
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(&q) % kCacheLine, 0u);
 }
 
 TEST(SpscQueue, TwoThreadStressPreservesEveryRecordOrChecksum) {

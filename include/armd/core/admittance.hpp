@@ -57,6 +57,12 @@ struct AdmittanceOutput {
 // envelope time constant 2m/c when underdamped (then slow = fast).
 void admittanceTimeConstants(double m, double c, double k, double* slow_s, double* fast_s);
 
+// The trapezoidal rule maps a mode s of an m-c-k axis to z = (1 + s h/2) / (1 - s h/2): it
+// is stable for every step h, but a real mode with h |s| >= 2 lands at z <= 0 and alternates
+// sign at the control rate instead of decaying. Returns h |s| of the fastest mode (dt c / m
+// when k = 0); the configuration refuses 1 or more (z <= 1/3), see docs/config.md.
+double admittanceStepNumber(double m, double c, double k, double dt_s);
+
 class Admittance {
  public:
   bool configure(const AdmittanceSettings& settings);
@@ -78,7 +84,7 @@ class Admittance {
   AdmittanceSettings settings_;
   Vec3 deflection_ = Vec3::Zero();
   Vec3 rate_ = Vec3::Zero();
-  Vec3 accel_prev_ = Vec3::Zero();
+  Vec3 force_prev_ = Vec3::Zero();  // f of the previous step: a0 of the trapezoidal rule
   Vec2 q_d_ = Vec2::Zero();
   Vec2 dq_d_prev_ = Vec2::Zero();
   Vec2 q_d_prev_nominal_ = Vec2::Zero();

@@ -12,6 +12,7 @@ struct JointStateSettings {
   double velocity_smoothing = 0.3;          // alpha
   double glitch_accel_limit_rad_s2 = 75.0;  // raw acceleration beyond this triggers a re-read
   int glitch_max_rereads = 4;
+  bool glitch_is_motion = false;  // a jump that survives every re-read: fault (false) or real motion
 };
 
 class JointStateEstimator {

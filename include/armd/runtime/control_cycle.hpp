@@ -36,6 +36,7 @@ enum FaultFlag : std::uint32_t {
   kFaultEstimate = 1u << 7,        // force estimate not finite
   kFaultSensor = 1u << 8,          // force/torque sensor gave no (finite) reading
   kFaultDeadline = 1u << 9,        // deadline policy: a late sample or output (stall, overrun)
+  kFaultEncoderJump = 1u << 10,    // a counter jump that survived every re-read (glitch_response: fault)
 };
 
 // Running statistics of the cycle (read by the runner between cycles).

@@ -60,6 +60,16 @@ class SpscQueue {
   std::size_t capacity() const noexcept { return slots_ - 1; }
   std::uint64_t dropped() const noexcept { return dropped_.load(std::memory_order_relaxed); }
 
+  // Byte offsets of the members, for the layout test (false sharing between the threads).
+  struct Layout {
+    std::size_t slots, buffer, head, tail_cache, tail, head_cache, dropped, size;
+  };
+  static constexpr Layout layout() noexcept {
+    return {offsetof(SpscQueue, slots_),      offsetof(SpscQueue, buffer_), offsetof(SpscQueue, head_),
+            offsetof(SpscQueue, tail_cache_), offsetof(SpscQueue, tail_),   offsetof(SpscQueue, head_cache_),
+            offsetof(SpscQueue, dropped_),    sizeof(SpscQueue)};
+  }
+
  private:
   const std::size_t slots_;
   std::unique_ptr<T[]> buffer_;
