@@ -58,6 +58,7 @@ add_library(armd_runtime STATIC
   src/runtime/plan_report.cpp
   src/runtime/force_scoring.cpp
   src/runtime/compliance_scoring.cpp
+  src/runtime/training_scoring.cpp
   src/runtime/realtime_loop.cpp
   src/runtime/command_server.cpp
 )

@@ -25,6 +25,7 @@ add_executable(armd_runtime_tests
   runtime/test_sim_backend.cpp
   runtime/test_control_cycle.cpp
   runtime/test_cli.cpp
+  runtime/test_training_scoring.cpp
 )
 target_link_libraries(armd_runtime_tests PRIVATE armd_app GTest::gtest GTest::gtest_main)
 target_compile_definitions(armd_runtime_tests PRIVATE

@@ -16,7 +16,9 @@ and writes one PNG (default LOGDIR/training.png) with three rows:
   2. the learned friction f_hat(v) per joint over the RBF lattice, f_hat(v) =
      sum_k c_k g(h v - k) with hat g(x) = 1 - |x|, i.e. linear interpolation between
      node values with v saturated at the lattice edge; the training velocity range is
-     shaded, and in simulation the true smooth friction (3-8) is overlaid;
+     shaded; the hinge terms (B+/B-, band or Coulomb step) are added; in simulation
+     the true friction (smooth (3-8) or Stribeck, its velocity part) is overlaid,
+     divided by the Km ratio (sim vs arm torque constant): what the controller can learn;
   3. the tracking errors e1, e2 over time.
 
 --print also prints the final a_hat against a_true with the % error.
@@ -62,15 +64,43 @@ def a_true_of(summary):
     return [float(x) for x in a]
 
 
+def km_ratio(run, joint):
+    """True Km / the controller's Km of a simulated joint (1 if not given)."""
+    cfg = run["config"] or {}
+    true_km = ((cfg.get("sim") or {}).get("torque_constant_nm_per_a") or [None, None])[joint - 1]
+    model_km = ((cfg.get("arm") or {}).get("torque_constant_nm_per_a") or [None, None])[joint - 1]
+    return true_km / model_km if true_km and model_km else 1.0
+
+
 def true_friction(run, joint):
-    """Truth f(v) of a simulated smooth-friction joint as a callable, else None."""
+    """Velocity part of a simulated joint's true friction, in the controller's units (the
+    truth divided by the Km ratio: what the controller can learn), as a callable, else None."""
     if run["summary"].get("backend") != "sim" or run["config"] is None:
         return None
     f = ((run["config"].get("sim") or {}).get("friction") or {}).get(f"joint{joint}") or {}
-    fc, vs, b = (f.get(k) for k in ("coulomb_nm", "velocity_scale_rad_s", "viscous_nm_s_rad"))
-    if f.get("model", "smooth") != "smooth" or None in (fc, vs, b):
-        return None
-    return lambda v: fc * (1 - np.exp(-np.abs(v) / vs)) * np.sign(v) + b * v
+    model = f.get("model", "smooth")
+    fc, b = f.get("coulomb_nm"), f.get("viscous_nm_s_rad")
+    r = km_ratio(run, joint)
+    if model == "smooth" and None not in (fc, b, f.get("velocity_scale_rad_s")):
+        vs = f["velocity_scale_rad_s"]
+        return lambda v: (fc * (1 - np.exp(-np.abs(v) / vs)) * np.sign(v) + b * v) / r
+    if model == "stribeck" and None not in (fc, b, f.get("static_nm")):
+        fs, vst = f["static_nm"], f.get("stribeck_velocity_rad_s", 0.01)
+        eps = f.get("smoothing_velocity_rad_s", 1e-3)
+        return lambda v: ((fc + (fs - fc) * np.exp(-(v / vst) ** 2)) * np.tanh(v / eps) + b * v) / r
+    return None
+
+
+def hinge_friction(run, joint_params, v):
+    """The hinge terms B+/B- over v (zero if off), as the controller evaluates them."""
+    hinge = ((run["config"] or {}).get("controller") or {}).get("hinge") or {}
+    terms = joint_params.get("hinge_nm") or [0.0, 0.0]
+    if not hinge.get("enabled", False):
+        return np.zeros_like(v)
+    low, high = hinge.get("band_rad_s", [0.002, 0.02])
+    if hinge.get("coulomb_step", False):
+        high = np.inf
+    return np.where((v >= low) & (v <= high), terms[0], 0.0) + np.where((v <= -low) & (v >= -high), terms[1], 0.0)
 
 
 def learned_friction(joint_params, v):
@@ -99,18 +129,26 @@ def plot_friction(ax, run, joint):
     if not isinstance(jp, dict) or "rbf_coefficients_nm" not in jp:
         fail(f"learned_params.yaml: no RBF network for joint{joint}")
     v = np.linspace(jp["rbf_k_min"] / jp["rbf_h"], jp["rbf_k_max"] / jp["rbf_h"], 801)
+    v = np.union1d(v, np.linspace(-0.05, 0.05, 401))  # resolve the hinge band
     f_hat, node_v, coeffs = learned_friction(jp, v)
-    ax.plot(v, f_hat, color="C0", lw=1.8, label="learned $\\hat f$")
+    f_hat = f_hat + hinge_friction(run, jp, v)
+    ax.plot(v, f_hat, color="C0", lw=1.8, label="learned $\\hat f$ + hinge")
     ax.plot(node_v, coeffs, "o", color="C0", ms=3)
     visited = (run["summary"].get("friction_velocity_range_rad_s") or {}).get(f"joint{joint}")
     if visited and None not in visited:
         ax.axvspan(*visited, color="C2", alpha=0.15, label="trained range")
     truth = true_friction(run, joint)
     if truth is not None:
-        ax.plot(v, truth(v), "k--", lw=1.2, label="true (sim)")
+        r = km_ratio(run, joint)
+        label = "true (sim)" if r == 1.0 else f"true / Km ratio {r:.3f} (sim)"
+        ax.plot(v, truth(v), "k--", lw=1.2, label=label)
     err = run["summary"].get("friction_error_pct_of_peak") or []
+    outside = (run["summary"].get("friction_outside_stiction_band") or {})
     title = f"Joint {joint} learned friction"
-    if len(err) >= joint and err[joint - 1] is not None and truth is not None:
+    out_err = (outside.get("error_pct_of_peak") or [None, None])[joint - 1]
+    if out_err is not None and truth is not None:
+        title += f"\n(error {out_err:.1f} % of peak outside |v| < {outside.get('band_rad_s', 0):g} rad/s)"
+    elif len(err) >= joint and err[joint - 1] is not None and truth is not None:
         title += f" (error {err[joint - 1]:.1f} % of peak in range)"
     ax.set(title=title, xlabel="velocity [rad/s]", ylabel="friction [N m]")
     ax.legend(fontsize="small", loc="upper left")
@@ -158,6 +196,10 @@ def print_table(run):
     summary = run["summary"]
     a_hat = run["learned"].get("a_hat") or summary.get("a_hat")
     a_true = a_true_of(summary)
+    scaled = summary.get("a_true_controller_units")
+    if isinstance(scaled, list) and len(scaled) == 9 and None not in scaled and scaled != summary.get("a_true"):
+        a_true = [float(x) for x in scaled]  # the truth divided by the Km ratio
+        print("a_true in the controller's units (divided by the Km ratio)")
     significant = summary.get("significant_error_pct") or DEFAULT_SIGNIFICANT
     print(f"{'param':<7}{'a_hat':>12}{'a_true':>12}{'error %':>10}")
     for i, value in enumerate(a_hat, start=1):

@@ -11,6 +11,7 @@
 #include "armd/core/arm_model.hpp"
 #include "armd/runtime/compliance_scoring.hpp"
 #include "armd/runtime/force_scoring.hpp"
+#include "armd/runtime/training_scoring.hpp"
 
 namespace armd {
 
@@ -41,7 +42,20 @@ struct ModelScores {
   Vec9 a_reference = Vec9::Zero();  // a_true in simulation, the model on the rig
   std::vector<double> a_error_pct;
   std::vector<double> friction_error_pct, velocity_lo, velocity_hi;
+  // In the controller's units (the truth divided by the Km ratio), simulation only.
+  Vec9 a_controller_units = Vec9::Zero();
+  std::vector<double> a_controller_units_error_pct;
+  double stiction_band_rad_s = 0.0;  // the hinge band's upper edge
+  std::vector<double> friction_outside_band_pct, friction_outside_band_peak_nm;
+  std::vector<double> hinge_positive_nm, hinge_negative_nm, coulomb_nm, hinge_positive_pct, hinge_negative_pct;
+  // Validation phases: the frozen model's torque against the command.
+  std::vector<double> validation_pct;
+  std::uint64_t validation_samples = 0;
 };
+
+double coulombLevel(const sim::FrictionModel& f) {
+  return f.kind == sim::FrictionModel::Kind::kNone ? 0.0 : f.coulomb_nm;
+}
 
 ModelScores modelScores(const RunSummaryInputs& in) {
   ModelScores s;
@@ -60,6 +74,39 @@ ModelScores modelScores(const RunSummaryInputs& in) {
     s.friction_error_pct.push_back(
         in.truth ? frictionErrorPctOfPeak(in.cycle.controller(), i, in.truth->friction[i], lo, hi) : std::nan(""));
   }
+  const AdaptiveController& c = in.cycle.controller();
+  s.stiction_band_rad_s = in.cfg.controller.hinge.band_high_rad_s;
+  if (in.truth) {
+    const Vec2 ratio(in.truth->torque_constant_ratio[0], in.truth->torque_constant_ratio[1]);
+    s.a_controller_units = parametersInControllerUnits(in.truth->a_true, ratio);
+    for (int k = 0; k < kParams; ++k) {
+      s.a_controller_units_error_pct.push_back(100.0 * (a_hat[k] - s.a_controller_units[k]) /
+                                               std::abs(s.a_controller_units[k]));
+    }
+    for (int i = 0; i < kJoints; ++i) {
+      const sim::FrictionModel& truth = in.truth->friction[i];
+      const auto truth_nm = [&](double v) { return truth.velocityTorque(v) / ratio[i]; };
+      const FrictionBandScore fb =
+          frictionErrorOutsideBand(c, i, truth_nm, s.velocity_lo[i], s.velocity_hi[i], s.stiction_band_rad_s);
+      s.friction_outside_band_pct.push_back(fb.error_pct_of_peak);
+      s.friction_outside_band_peak_nm.push_back(fb.peak_nm);
+      const double fc = coulombLevel(truth) / ratio[i];
+      s.coulomb_nm.push_back(fc);
+      s.hinge_positive_nm.push_back(c.hinge(i).positive());
+      s.hinge_negative_nm.push_back(c.hinge(i).negative());
+      s.hinge_positive_pct.push_back(fc > 0.0 ? 100.0 * c.hinge(i).positive() / fc : std::nan(""));
+      s.hinge_negative_pct.push_back(fc > 0.0 ? -100.0 * c.hinge(i).negative() / fc : std::nan(""));
+    }
+  }
+  double err_sq[kJoints] = {0, 0}, cmd_sq[kJoints] = {0, 0};
+  for (int p = 0; p < kMaxPhases; ++p) {
+    s.validation_samples += st.validation_samples[p];
+    for (int i = 0; i < kJoints; ++i) {
+      err_sq[i] += st.validation_error_sq_sum[p][i];
+      cmd_sq[i] += st.validation_command_sq_sum[p][i];
+    }
+  }
+  for (int i = 0; i < kJoints; ++i) s.validation_pct.push_back(torqueRmsErrorPct(err_sq[i], cmd_sq[i]));
   return s;
 }
 
@@ -230,6 +277,35 @@ std::string summaryJson(const RunSummaryInputs& in) {
   s["friction_error_pct_of_peak"] = scores.friction_error_pct;
   s["friction_velocity_range_rad_s"] = {{"joint1", {scores.velocity_lo[0], scores.velocity_hi[0]}},
                                         {"joint2", {scores.velocity_lo[1], scores.velocity_hi[1]}}};
+  if (in.truth) {
+    s["a_true_controller_units"] = toVector(scores.a_controller_units);
+    s["a_error_controller_units_pct"] = scores.a_controller_units_error_pct;
+    Json sig = Json::object();
+    for (int k : in.cfg.excitation.significant) sig["a" + std::to_string(k + 1)] = scores.a_controller_units_error_pct[k];
+    s["significant_error_controller_units_pct"] = sig;
+    s["friction_outside_stiction_band"] = {{"band_rad_s", scores.stiction_band_rad_s},
+                                           {"error_pct_of_peak", scores.friction_outside_band_pct},
+                                           {"peak_nm", scores.friction_outside_band_peak_nm}};
+    s["hinge"] = {{"positive_nm", scores.hinge_positive_nm},
+                  {"negative_nm", scores.hinge_negative_nm},
+                  {"coulomb_controller_units_nm", scores.coulomb_nm},
+                  {"positive_pct_of_coulomb", scores.hinge_positive_pct},
+                  {"negative_pct_of_coulomb", scores.hinge_negative_pct}};
+  }
+  if (scores.validation_samples > 0) {
+    Json phases = Json::object();
+    for (int p = 0; p < in.cfg.plan.count && p < kMaxPhases; ++p) {
+      if (st.validation_samples[p] == 0) continue;
+      std::vector<double> pct;
+      for (int i = 0; i < kJoints; ++i) {
+        pct.push_back(torqueRmsErrorPct(st.validation_error_sq_sum[p][i], st.validation_command_sq_sum[p][i]));
+      }
+      phases[in.cfg.phase_names[p]] = pct;
+    }
+    s["validation"] = {{"torque_rms_error_pct", scores.validation_pct},
+                       {"phases", phases},
+                       {"samples", scores.validation_samples}};
+  }
   std::vector<double> rms, mx;
   for (int i = 0; i < kJoints; ++i) {
     rms.push_back(st.tracking_samples ? std::sqrt(st.tracking_sq_sum[i] / st.tracking_samples) : 0.0);
@@ -272,6 +348,21 @@ void logRunResult(const RunSummaryInputs& in) {
   spdlog::info("friction error {:.2f} % / {:.2f} % of peak over [{:.3f}, {:.3f}] / [{:.3f}, {:.3f}] rad/s",
                scores.friction_error_pct[0], scores.friction_error_pct[1], scores.velocity_lo[0],
                scores.velocity_hi[0], scores.velocity_lo[1], scores.velocity_hi[1]);
+  if (in.truth) {
+    std::string a_line;
+    for (int k : cfg.excitation.significant) {
+      a_line += fmt::format(" a{} {:+.2f} %", k + 1, scores.a_controller_units_error_pct[k]);
+    }
+    spdlog::info("in the controller's units (truth / Km ratio):{}; friction outside |dq| < {:.3f} rad/s "
+                 "{:.2f} % / {:.2f} % of peak; hinge B+/B- {:.0f}/{:.0f} % and {:.0f}/{:.0f} % of Coulomb",
+                 a_line, scores.stiction_band_rad_s, scores.friction_outside_band_pct[0],
+                 scores.friction_outside_band_pct[1], scores.hinge_positive_pct[0], scores.hinge_negative_pct[0],
+                 scores.hinge_positive_pct[1], scores.hinge_negative_pct[1]);
+  }
+  if (scores.validation_samples > 0) {
+    spdlog::info("validation: frozen model's torque error {:.2f} % / {:.2f} % of the RMS command ({} samples)",
+                 scores.validation_pct[0], scores.validation_pct[1], scores.validation_samples);
+  }
   if (!cfg.estimator.enabled || in.logs.estimateSamples() == 0) return;
   for (bool shadow : {false, true}) {
     if (shadow && cfg.estimator.shadow == EstimatorKind::kNone) continue;

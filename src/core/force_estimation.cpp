@@ -50,7 +50,12 @@ void ResidualEstimator::reset(const Vec2& residual0) noexcept {
 Vec2 ResidualEstimator::update(const LearnedModel& model, const Vec2& q, const Vec2& dq, const Vec2& ddq_raw,
                                const Vec2& tau_actual) noexcept {
   for (int i = 0; i < kJoints; ++i) ddq_filtered_[i] = accel_filter_[i].filter(ddq_raw[i]);
-  residual_raw_ = regressorEstimation(q, dq, ddq_filtered_) * model.aHat() + frictionOf(model, dq) - tau_actual;  // (3-4)
+  // (3-4) with the raw acceleration: the residual filter below is then the only filter
+  // on every term, so the inertia term is not delayed by a second pass (18 ms) against
+  // tau. (Measured on (4-9): zero-force RMS 0.060 / 0.062 / 0.050 N -> 0.056 / 0.056 /
+  // 0.046 N idealised, RMS 1.06 / 1.29 / 1.29 N -> 1.02 / 1.22 / 1.25 N rig-like.)
+  // ddq_filtered_ is kept for the log (control.csv ddq_filtered*).
+  residual_raw_ = regressorEstimation(q, dq, ddq_raw) * model.aHat() + frictionOf(model, dq) - tau_actual;
   if (!started_) reset(residual_raw_);
   Vec2 out;
   for (int i = 0; i < kJoints; ++i) out[i] = residual_filter_[i].filter(residual_raw_[i]);

@@ -1,5 +1,7 @@
 #include "armd/core/hinge_friction.hpp"
 
+#include <limits>
+
 namespace armd {
 
 void HingeFriction::configure(const HingeSettings& settings) {
@@ -11,8 +13,9 @@ void HingeFriction::configure(const HingeSettings& settings) {
 
 int HingeFriction::activeTerm(double v) const noexcept {
   if (!settings_.enabled) return -1;
-  if (v >= settings_.band_low_rad_s && v <= settings_.band_high_rad_s) return 0;
-  if (v <= -settings_.band_low_rad_s && v >= -settings_.band_high_rad_s) return 1;
+  const double high = settings_.coulomb_step ? std::numeric_limits<double>::infinity() : settings_.band_high_rad_s;
+  if (v >= settings_.band_low_rad_s && v <= high) return 0;
+  if (v <= -settings_.band_low_rad_s && v >= -high) return 1;
   return -1;
 }
 

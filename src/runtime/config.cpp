@@ -99,6 +99,7 @@ void readController(const YamlSection& s, ControllerSettings* c, Vec9* initial_a
   if (band[1] <= band[0]) hinge.fail("band_rad_s", "expected [low, high] with low < high");
   c->hinge.band_low_rad_s = band[0];
   c->hinge.band_high_rad_s = band[1];
+  c->hinge.coulomb_step = hinge.boolean("coulomb_step", c->hinge.coulomb_step);
   hinge.finish();
   s.finish();
 }

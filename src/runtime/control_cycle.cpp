@@ -36,6 +36,16 @@ bool ControlCycle::configure(std::string* error) {
     if (score_every_ < 1) score_every_ = 1;
   }
   trajectory_.configure(config_.plan);
+  SosCoefficients validation_lowpass;
+  if (!designEllipticLowpass(est.filter, rate, &validation_lowpass)) {
+    *error = "estimator.filter: no elliptic filter with these numbers at run.rate_hz";
+    return false;
+  }
+  for (int i = 0; i < kJoints; ++i) {
+    validation_error_filter_[i].configure(validation_lowpass);
+    validation_command_filter_[i].configure(validation_lowpass);
+  }
+  validation_phase_ = -1;
   log_every_ = static_cast<std::uint64_t>(std::llround(rate / config_.run.control_log_rate_hz));
   if (log_every_ < 1) log_every_ = 1;
   params_every_ = static_cast<std::uint64_t>(std::llround(rate * config_.run.params_log_period_s));
@@ -70,6 +80,7 @@ void ControlCycle::start() noexcept {
   last_nominal_ = DesiredState{};
   last_nominal_.q = config_.arm.home_position_rad;
   force_test_mode_ = false;
+  validation_phase_ = -1;
   stop_requested_ = false;
   t_s_ = 0.0;
   estimator_.reset(config_.arm.home_position_rad);
@@ -262,10 +273,18 @@ CycleStatus ControlCycle::step() noexcept {
   if (adapting) ++stats_.adapting_cycles;
   if (phase.validate && phase_ >= 0 && phase_ < kMaxPhases && !force_test_mode_ && !trajectory_.overrideActive()) {
     const Vec2 predicted_nm = controller_.modelTorque(traj.desired);
+    const bool restart = validation_phase_ != phase_;
+    validation_phase_ = phase_;
     for (int i = 0; i < kJoints; ++i) {
-      const double err = out.torque_nm[i] - predicted_nm[i];
+      const double err_raw = out.torque_nm[i] - predicted_nm[i];
+      if (restart) {
+        validation_error_filter_[i].reset(err_raw);
+        validation_command_filter_[i].reset(out.torque_nm[i]);
+      }
+      const double err = validation_error_filter_[i].filter(err_raw);
+      const double command = validation_command_filter_[i].filter(out.torque_nm[i]);
       stats_.validation_error_sq_sum[phase_][i] += err * err;
-      stats_.validation_command_sq_sum[phase_][i] += out.torque_nm[i] * out.torque_nm[i];
+      stats_.validation_command_sq_sum[phase_][i] += command * command;
     }
     ++stats_.validation_samples[phase_];
   }

@@ -104,6 +104,29 @@ TEST(AdaptiveController, RejectsNonPositiveGains) {
   EXPECT_FALSE(c.configure(s));
 }
 
+TEST(AdaptiveController, ModelTorqueIsTheFeedbackFreeLawAlongTheDesiredMotion) {
+  AdaptiveController c;
+  ControllerSettings s = settings();
+  s.hinge = HingeSettings{true, 2000.0, 0.002, 0.02};
+  ASSERT_TRUE(c.configure(s));
+  c.setAHat(nominalParameters());
+  c.rbf(0).setCoefficient(25, 0.4);  // node k = 5 of joint 1: v = 5 / 10.5 rad/s
+  c.hinge(1).set(0.7, -0.6);
+  DesiredState d;
+  d.q = Vec2(0.3, -2.9);
+  d.dq = Vec2(5.0 / 10.5, -0.01);  // joint 1 on its node, joint 2 in the hinge band
+  d.ddq = Vec2(0.2, -0.4);
+  const Vec2 expected = regressorEstimation(d.q, d.dq, d.ddq) * nominalParameters() + Vec2(0.4, -0.6);
+  EXPECT_LT((c.modelTorque(d) - expected).norm(), 1e-12);
+  // On the desired motion with zero error, the control law (2-48) gives exactly this.
+  JointState state;
+  state.q = d.q;
+  state.dq = d.dq;
+  state.dt_s = Vec2::Constant(1.0 / 3000.0);
+  const ControlOutput out = c.update(state, d, ControlMode::kTest, false);
+  EXPECT_LT((out.torque_nm - c.modelTorque(d)).norm(), 1e-12);
+}
+
 TEST(HingeFriction, ActsOnlyInItsBandAndLearnsTrapezoidally) {
   HingeFriction h;
   h.configure(HingeSettings{true, 2000.0, 0.002, 0.02});
@@ -118,6 +141,19 @@ TEST(HingeFriction, ActsOnlyInItsBandAndLearnsTrapezoidally) {
   h.adapt(0.01, 0.001, 1e-3);
   EXPECT_NEAR(h.positive(), 1.5e-3 * (-2000.0 * 0.001), 1e-15);  // dt/2 r + dt/2 (r + r)
   EXPECT_EQ(h.negative(), 0.0);
+  HingeFriction step;
+  HingeSettings coulomb{true, 2000.0, 0.002, 0.02};
+  coulomb.coulomb_step = true;  // the same terms, on above the band as well
+  step.configure(coulomb);
+  step.set(0.5, -0.4);
+  EXPECT_EQ(step.evaluate(0.01), 0.5);
+  EXPECT_EQ(step.evaluate(0.8), 0.5);
+  EXPECT_EQ(step.evaluate(-3.0), -0.4);
+  EXPECT_EQ(step.evaluate(0.001), 0.0);   // below the band: still off
+  EXPECT_EQ(step.evaluate(-0.0015), 0.0);
+  step.set(0.0, 0.0);
+  step.adapt(-0.5, 0.001, 1e-3);  // learns above the band too
+  EXPECT_NEAR(step.negative(), 0.5 * 1e-3 * (-2000.0 * 0.001), 1e-15);
   HingeFriction off;
   off.configure(HingeSettings{});
   off.set(1.0, 1.0);

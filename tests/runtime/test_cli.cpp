@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <csignal>
 #include <thread>
 
@@ -256,6 +257,26 @@ TEST(CliForce, DynamicEstimateMeetsTheTargets) {
   const auto r = runArmdBinary("--config config/sim_estimate_dynamic.yaml --log-dir " + dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   expectForceEstimateMeetsTheIssue(summaryOf(dir.path())["force_estimate"]);
+}
+
+// Issue 9: training on the rig-like arm (stiction, ripple, Km and monitor gain errors,
+// one-cycle delay, current-loop lag, quantisation, noise) scored in the controller's units
+// and by the frozen model's torque along two trajectories not used in training.
+TEST(CliRig, RigLikeTrainingMeetsTheIssueTargets) {
+  TempDir dir;
+  const auto r = runArmdBinary("--config config/sim_rig_train.yaml --log-dir " + dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const YAML::Node s = summaryOf(dir.path());
+  for (const char* a : {"a1", "a3", "a8", "a9"}) {
+    EXPECT_LE(std::abs(s["significant_error_controller_units_pct"][a].as<double>()), 10.0) << a;
+  }
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_LE(s["friction_outside_stiction_band"]["error_pct_of_peak"][i].as<double>(), 10.0) << "joint " << i + 1;
+    EXPECT_LE(s["validation"]["torque_rms_error_pct"][i].as<double>(), 10.0) << "joint " << i + 1;
+    EXPECT_GT(s["validation"]["torque_rms_error_pct"][i].as<double>(), 0.5) << "a plant this rough is never exact";
+  }
+  EXPECT_EQ(s["validation"]["phases"].size(), 2u);
+  EXPECT_EQ(s["validation"]["samples"].as<double>(), 120000.0);  // 2 x 20 s at 3 kHz
 }
 
 TEST(CliForce, ForceProfileCsvDrivesTheSimulationAndBadFilesAreRejected) {

@@ -26,12 +26,14 @@ TEST(ControlCycle, StepAllocatesNothing) {
   // Short training so the run covers move-to, adaptation, the switch to test gains and
   // the hold; fast logging so the queues are exercised on most cycles.
   // The estimation config: both estimators with every post-processing stage and the JR3
-  // chain, the scoring streams, the admittance loop on the estimate, and pushes.
+  // chain, the scoring streams, the admittance loop on the estimate, and pushes; the hinge
+  // terms as a Coulomb step, and the test phase scored as a validation phase.
   loadConfig(std::string(ARMD_SOURCE_DIR) + "/config/sim_estimate_dynamic.yaml",
              {"trajectory.phases.1.duration_s=100", "run.control_log_rate_hz=3000", "run.params_log_period_s=0.5",
               "estimator.threshold.enabled=true", "estimator.low_velocity_average.enabled=true",
               "estimator.force_deadband_n=2", "sim.external_force.pushes.0.start_s=110",
-              "compliance.enabled=true", "compliance.source=estimate"},
+              "compliance.enabled=true", "compliance.source=estimate", "controller.hinge.enabled=true",
+              "controller.hinge.coulomb_step=true", "trajectory.phases.3.validate=true"},
              &loaded);
   sim::SimBackend hal(sim::readSimSettings(simSection(loaded), loaded.config));
   SpscQueue<ControlRecord> control_queue(1 << 12);
@@ -74,6 +76,7 @@ TEST(ControlCycle, StepAllocatesNothing) {
   EXPECT_GT(estimates, 30000u);                 // the scoring stream ran through the test phase
   EXPECT_GT(max_force, 5.0);                   // and the estimators saw the push
   EXPECT_GT(compliance_rows, 1000u);           // the admittance loop was engaged
+  EXPECT_GT(cycle.stats().validation_samples[3], 100000u);  // the validation scoring ran
 }
 
 }  // namespace

@@ -2,9 +2,11 @@
 //
 // Two estimators of the external joint torque tau_ext [N m], both from the learned model
 // (a_hat, RBF and hinge friction) and the measured motor torque tau_actual (2-55):
-//   ResidualEstimator   the thesis's: tau_ext = Y(q, dq, ddq_f) a_hat + f_hat(dq) - tau_actual
-//                       (3-4), ddq_f the differenced velocity through the elliptic filter,
-//                       the residual through the same filter again.
+//   ResidualEstimator   the thesis's: tau_ext = Y(q, dq, ddq) a_hat + f_hat(dq) - tau_actual
+//                       (3-4), ddq the differenced velocity, the residual through the
+//                       elliptic filter: every term filtered once (the thesis filtered ddq
+//                       before as well, delaying the inertia term twice; the once-filtered
+//                       ddq_f is still computed for the log).
 //   MomentumObserver    generalized momentum p = H(q) dq (De Luca & Mattone 2003):
 //                       r = K_O (p - p(0) - integral(tau_actual + C^T dq - g - f_hat + r) dt),
 //                       dr/dt = K_O (tau_ext - r); no acceleration needed. dq and (by

@@ -1,5 +1,6 @@
 // Low-velocity "hinge" friction terms of the old rig (SPEC 4): per joint, a coefficient
-// B+ active for dq in [band_low, band_high] and B- for dq in [-band_high, -band_low].
+// B+ active for dq in [band_low, band_high] and B- for dq in [-band_high, -band_low]
+// (with coulomb_step, for dq >= band_low and dq <= -band_low).
 //
 // Symbols: B [N m], gamma_B learning gain, band [rad/s].
 #pragma once
@@ -11,6 +12,9 @@ struct HingeSettings {
   double gamma = 2000.0;
   double band_low_rad_s = 0.002;
   double band_high_rad_s = 0.02;
+  // A learned Coulomb step: B+ / B- act for every |dq| >= band_low, not only inside the band,
+  // so the RBF network is left with the continuous rest of the friction.
+  bool coulomb_step = false;
 };
 
 class HingeFriction {

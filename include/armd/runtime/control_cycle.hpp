@@ -49,7 +49,8 @@ struct CycleStats {
   std::uint64_t adapting_cycles = 0;
   std::uint64_t pinv_damped_cycles = 0;    // force estimate used the damped pseudo-inverse
   // Validation phases (sinusoids with validate: true): the frozen model's torque
-  // (AdaptiveController::modelTorque) against the command, per phase and joint.
+  // (AdaptiveController::modelTorque) against the command, both through the estimator's
+  // elliptic low-pass (estimator.filter), per phase and joint.
   double validation_error_sq_sum[kMaxPhases][kJoints] = {};
   double validation_command_sq_sum[kMaxPhases][kJoints] = {};
   std::uint64_t validation_samples[kMaxPhases] = {};
@@ -150,6 +151,11 @@ class ControlCycle {
 
   // Force estimation.
   ResidualEstimator residual_;
+  // Validation: prediction error and command through the estimator's low-pass (what a
+  // force estimate sees), restarted at each validation phase.
+  SosFilter validation_error_filter_[kJoints];
+  SosFilter validation_command_filter_[kJoints];
+  int validation_phase_ = -1;
   MomentumObserver momentum_;
   EstimatePostprocessor post_main_, post_shadow_;
   SpscQueue<EstimateRecord>* estimate_log_ = nullptr;

@@ -1,0 +1,129 @@
+# Training on the rig-like simulated arm (issue 9): config/train.yaml's gains, lattice,
+# hinge terms and trajectory ((4-4), 600 s, Table A.2 gains, A.5's h = 20 lattice), run on
+# a simulated plant that has the rig's whole signal path (the sim section below says where
+# each number comes from). After training, the frozen model is validated: it predicts the
+# command torque along (4-9) and along a second trajectory not used in training, with no
+# external force; summary.json's validation.torque_rms_error_pct is the RMS prediction
+# error in % of the RMS command, per joint.
+# Run: armd --config config/sim_rig_train.yaml
+armd_config: 1
+
+run:
+  name: sim_rig_train
+  rate_hz: 3000
+  dof: two
+  log_dir: logs/sim_rig_train
+  control_log_rate_hz: 100
+  params_log_period_s: 20
+
+arm:                                # SPEC 5, Table A.2: what the controller believes
+  link_lengths_m: [0.194, 0.259]
+  gear_ratio: [161, 160]
+  encoder_counts_per_motor_rev: [36000, 36000]
+  torque_constant_nm_per_a: [0.0855, 0.0855]
+  current_monitor_a_per_v: [2.0, 2.0]
+  command_a_per_v: [0.5, 0.5]       # 10 V <-> 5 A
+  output_limit_v: [5.0, 5.0]
+  home_position_rad: [-1.1, -3.141592653589793]
+  soft_limit_rad: [1.3089969389957472, 15.707963267948966]   # 75 deg, 5 pi
+
+state_estimation:
+  velocity_smoothing: 0.3
+  glitch_accel_limit_rad_s2: 75
+  glitch_max_rereads: 4
+
+controller:                         # as config/train.yaml (the rig)
+  train: {kp: [5000, 5000], kd: [300, 300]}
+  test: {kp: [320000, 210000], kd: [1700, 1700]}
+  deadzone_phi: 0.001
+  gamma: [200, 2, 200, 2, 2, 2, 2, 200, 200]   # Table A.2 (hardware): gamma1 = 200, gamma2 = 2
+  initial_a_hat: [0, 0, 0, 0, 0, 0, 0, 0, 0]
+  rbf: {gamma_c: 2000, h: [20, 20], k_min: [-20, -20], k_max: [20, 20]}
+  # The old rig's hinge terms, as a learned Coulomb step (coulomb_step: B+/B- act for every
+  # |dq| >= 0.002 rad/s, the RBF network learns the continuous rest). Measured on this
+  # config: with the band-limited terms (coulomb_step: false) friction outside the 0.02
+  # rad/s band is 39 / 45 % off its peak, a1 / a3 / a8 / a9 +12 / +9 / +3 / -18 % and the
+  # validation error (scored without its low-pass) 20 / 41 %; with the step 5.8 / 5.5 %,
+  # +2.0 / +3.5 / +0.9 / -3.1 % and 11.2 / 12.0 % (8.5 / 8.9 % with the low-pass). (The hat network interpolates linearly from its zero-velocity node to the
+  # next at 0.05 rad/s: it cannot follow a jump.)
+  hinge: {enabled: true, gamma: 2000, band_rad_s: [0.002, 0.02], coulomb_step: true}
+
+trajectory:
+  phases:
+    - name: approach
+      type: move_to
+      mode: train
+      target_rad: [-1.1, -3.141592653589793]
+      settle_s: 0.5
+    - name: train                    # the hardware training trajectory (4-4), 600 s
+      type: sinusoids
+      mode: train
+      duration_s: 600
+      origin_rad: [-1.1, -3.141592653589793]
+      joint1: [{amplitude_rad: 0.8, frequency_hz: 0.1}, {amplitude_rad: 0.2, frequency_hz: 0.4}]
+      joint2: [{amplitude_rad: 0.5, frequency_hz: 0.25}]
+    - name: to_validation_start
+      type: move_to
+      mode: train
+      target_rad: [-0.6, -3.141592653589793]
+      settle_s: 1.0
+    - name: validate_4_9             # (4-9) about q0 = [-0.6, -pi], one 20 s period, frozen model
+      type: sinusoids
+      mode: train
+      validate: true
+      duration_s: 20
+      origin_rad: [-0.6, -3.141592653589793]
+      joint1: [{amplitude_rad: 0.4, frequency_hz: 0.05}]
+      joint2: [{amplitude_rad: 0.4, frequency_hz: 0.05}]
+    - name: validate_other           # not in training: other frequencies, joint 2 faster
+      type: sinusoids
+      mode: train
+      validate: true
+      duration_s: 20
+      joint1: [{amplitude_rad: 0.3, frequency_hz: 0.15}]
+      joint2: [{amplitude_rad: 0.6, frequency_hz: 0.2}, {amplitude_rad: 0.1, frequency_hz: 0.55}]
+
+excitation:
+  significant_parameters: [1, 3, 8, 9]
+  warn_min_eigenvalue: 0.001
+  warn_max_condition: 10000
+
+params:
+  load: ""
+  save: ""
+
+hal:
+  backend: sim
+
+# The rig-like plant: everything SPEC 12 lists, at the rig's size. Sources: [T] the thesis
+# (section), [S] /work/shared/SPEC.md, [H] shared/reference/hardware_api.md and
+# docs/rig.md, [A] an assumption, stated.
+sim:
+  clock: virtual
+  seed: 1
+  substeps: 8                       # stiction is stiff: 8 RK4 steps per control period
+  computation_delay_cycles: 1       # [H] docs/rig.md: the Comedi backend applies cycle k's command at k+1
+  current_loop_time_constant_s: 0.0003   # [A] a PWM servo amplifier's current loop, ~530 Hz bandwidth
+  a_true: [1.012, 0.004, 0.974, 0.003, -0.008, 0.003, 0.004, -3.104, 0.219]   # [T] (A-17)
+  initial_position_rad: [-1.1, -3.141592653589793]
+  friction:
+    # [T] 4.2.2 / Figure 4.7, [S] 12: about 8 N m (joint 1) and 5 N m (joint 2) at 0.75 rad/s:
+    # 5.5 + 3.3 x 0.75 = 8.0 and 3.5 + 2.0 x 0.75 = 5.0. [A] static 1.3 x Coulomb with a
+    # 0.02 rad/s Stribeck velocity (the hinge band's upper edge, [T] A.5's 0.002-0.02).
+    # [A] ripple of the harmonic drive, 2 per wave-generator turn (2 x gear per output
+    # turn), 0.3 / 0.2 N m (about 4 % of the friction).
+    joint1: {model: stribeck, coulomb_nm: 5.5, static_nm: 7.0, stribeck_velocity_rad_s: 0.02,
+             smoothing_velocity_rad_s: 0.001, viscous_nm_s_rad: 3.3, ripple_nm: 0.3, ripple_cycles_per_rev: 322}
+    joint2: {model: stribeck, coulomb_nm: 3.5, static_nm: 4.5, stribeck_velocity_rad_s: 0.02,
+             smoothing_velocity_rad_s: 0.001, viscous_nm_s_rad: 2.0, ripple_nm: 0.2, ripple_cycles_per_rev: 320}
+  # [A] the motors give 5 % / 3 % more than the data-sheet 0.0855 N m/A the controller uses
+  # ([T] 4.4.2: "imperfectly known constants associated with the motors and motor drivers").
+  torque_constant_nm_per_a: [0.08978, 0.08807]
+  # [S] 5, [H] 24-bit LS7184 counters at 36000 counts per motor turn x gear; joint 1 starts
+  # 6000 counts below 2^24 so it rolls over early in the run.
+  encoder: {initial_count: [16771216, 1000]}
+  # [H] PCI-6025E AI: 12 bits on +-5 V (2.44 mV). [A] 4 mV of noise (the drives' PWM ripple
+  # after their monitor filter, 1.6 LSB; 0.11 N m at the joint) and a +2 % / -2 % monitor
+  # gain error (a driver's current-monitor tolerance).
+  current_monitor: {bits: 12, range_v: 5, noise_std_v: 0.004, gain_error: [0.02, -0.02]}
+  dac: {bits: 12, range_v: 10}      # [H] PCI-6025E AO: 12 bits on +-10 V
