@@ -26,12 +26,20 @@ struct AdcSettings {
 };
 
 // Fault injection for tests (SPEC 12): each fault starts at time_s on one joint.
+//   kStall    the first read at or after time_s blocks for duration_s (a DAQ that hangs);
+//   kOverrun  the first write at or after time_s comes duration_s late (a computation
+//             overrun). Either way the arm moves on under the command last written (the DAC
+//             holds it) for that long: on the virtual clock the simulated time advances by
+//             duration_s, on the real-time clock the call also really blocks that long, so
+//             the same deadline supervision sees it on both. The simulated arm moves in
+//             whole control periods: duration_s is rounded to the nearest.
 struct SimFault {
-  enum class Kind { kEncoderSpike, kEncoderStuck, kNanCurrent, kReadError, kWriteError, kFtsError };
+  enum class Kind { kEncoderSpike, kEncoderStuck, kNanCurrent, kReadError, kWriteError, kFtsError, kStall, kOverrun };
   Kind kind = Kind::kEncoderSpike;
   double time_s = 0.0;
   int joint = 0;
   std::int64_t spike_counts = 100000;  // kEncoderSpike: added to the first read of one cycle
+  double duration_s = 0.0;             // kStall, kOverrun
 };
 constexpr int kMaxSimFaults = 8;
 
@@ -77,6 +85,10 @@ class SensorPath {
   void clearCommand() noexcept { delayed_volts_.setZero(); }
 
   bool faultActive(SimFault::Kind kind, int joint, double time_s) const noexcept;
+  // kStall (before a read) / kOverrun (before a write): the whole control periods the plant
+  // must move on under the held command, once per fault; 0 if none is due. On the
+  // real-time clock it also blocks the calling thread that long (clock_nanosleep).
+  long blockIfDue(SimFault::Kind kind, double time_s) noexcept;
   const SensorPathSettings& settings() const { return settings_; }
   const Vec2& appliedTorque() const { return applied_torque_; }
   const Vec2& motorAmps() const { return amps_; }
@@ -92,6 +104,7 @@ class SensorPath {
   Vec2 delayed_volts_ = Vec2::Zero(); // command of the previous cycle (computation delay)
   Vec2 applied_torque_ = Vec2::Zero();
   bool spike_done_[kMaxSimFaults] = {};
+  bool block_done_[kMaxSimFaults] = {};
   std::uint32_t stuck_value_[kJoints] = {0, 0};
   bool stuck_[kJoints] = {false, false};
 };

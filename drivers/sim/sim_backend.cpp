@@ -11,6 +11,8 @@ SimBackend::SimBackend(const SimSettings& settings)
 }
 
 HalResult SimBackend::read(RawInputs& in) noexcept {
+  // A stalled read: the arm moves on under the held command (sensor_path.hpp).
+  for (long k = sensors_.blockIfDue(SimFault::Kind::kStall, time_s_); k > 0; --k) advance(last_volts_);
   Wrench ideal_fts;
   if (settings_.fts_enabled) {
     Vec3 contact;
@@ -37,6 +39,7 @@ void SimBackend::advance(const Vec2& volts) noexcept {
 HalResult SimBackend::write(const Vec2& volts) noexcept {
   const HalResult fault = sensors_.checkWrite(time_s_);
   if (!fault.ok) return fault;
+  for (long k = sensors_.blockIfDue(SimFault::Kind::kOverrun, time_s_); k > 0; --k) advance(last_volts_);
   last_volts_ = volts;
   advance(volts);
   return HalResult::success();

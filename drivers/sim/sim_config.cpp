@@ -88,16 +88,20 @@ SimSettings readSimSettings(const YamlSection& s, const Config& config) {
     SimFault& fault = out.faults[f];
     const std::string type =
         faults[f].choice("type", "encoder_spike",
-                         {"encoder_spike", "encoder_stuck", "nan_current", "read_error", "write_error", "fts_error"});
+                         {"encoder_spike", "encoder_stuck", "nan_current", "read_error", "write_error", "fts_error",
+                          "stall", "overrun"});
     fault.kind = type == "encoder_stuck" ? SimFault::Kind::kEncoderStuck
                : type == "nan_current"   ? SimFault::Kind::kNanCurrent
                : type == "read_error"    ? SimFault::Kind::kReadError
                : type == "write_error"   ? SimFault::Kind::kWriteError
                : type == "fts_error"     ? SimFault::Kind::kFtsError
+               : type == "stall"         ? SimFault::Kind::kStall
+               : type == "overrun"       ? SimFault::Kind::kOverrun
                                          : SimFault::Kind::kEncoderSpike;
     fault.time_s = faults[f].requiredNumber("time_s", Range::nonNegative());
     fault.joint = faults[f].integer("joint", 1, Range::between(1, kJoints)) - 1;
     fault.spike_counts = faults[f].integer("spike_counts", 100000, Range::between(-8000000, 8000000));
+    if (type == "stall" || type == "overrun") fault.duration_s = faults[f].requiredNumber("duration_s", Range::between(0.0, 10.0));
     faults[f].finish();
   }
 
@@ -109,11 +113,14 @@ SimSettings readSimSettings(const YamlSection& s, const Config& config) {
     push.direction = Vec3(d[0], d[1], d[2]);
     if (!(push.direction.norm() > 1e-9)) p.fail("direction", "must not be zero");
     push.direction.normalize();
-    push.peak_n = p.requiredNumber("peak_n", Range::between(-1e4, 1e4));
+    push.peak_n = p.requiredNumber("peak_n", Range::between(-kMaxExternalForceN, kMaxExternalForceN));
     push.rise_s = p.number("rise_s", push.rise_s, Range::positive());
     push.hold_s = p.number("hold_s", push.hold_s, Range::nonNegative());
     p.finish();
     out.pushes.push_back(push);
+  }
+  if (maxOverlappingPushes(out.pushes) > kMaxOverlappingPushes) {
+    ext.fail("pushes", "more than " + std::to_string(kMaxOverlappingPushes) + " pushes act at one time");
   }
   const std::string csv = ext.text("csv", "");
   if (!csv.empty()) out.force_profile = readForceCsv(csv);
