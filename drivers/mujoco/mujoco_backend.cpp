@@ -7,6 +7,15 @@ namespace armd::mujoco {
 
 namespace {
 Vec3 vec3(const mjtNum* p) { return Vec3(p[0], p[1], p[2]); }
+
+// MuJoCo's default warning handler prints and appends to MUJOCO_LOG.TXT: I/O on the
+// control thread. Its warnings are counted in mjData::warning instead, and a diverged
+// simulation (which mj_step answers by resetting the state) is a failed write.
+void quietWarning(const char* /*message*/) {}
+
+int divergenceCount(const mjData* d) {
+  return d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number + d->warning[mjWARN_BADQACC].number;
+}
 }  // namespace
 
 Wrench jr3Reading(const FtsSettings& jr3, const Vec3& force_n, const Vec3& moment_nm) noexcept {
@@ -32,6 +41,7 @@ MujocoBackend::MujocoBackend(const MujocoSettings& settings)
   // What a run does not use, MuJoCo need not compute (a third of the step's time).
   if (!settings.sensors.fts_enabled) m->opt.disableflags |= mjDSBL_SENSOR;
   m->opt.disableflags |= mjDSBL_CONTACT;  // until the wall is in place (updateWall)
+  mju_user_warning = quietWarning;
   data_.reset(mj_makeData(m));
   mjData* d = data_.get();
   d->qpos[layout_.pitch_dof] = settings.initial_q_rad[0];
@@ -57,15 +67,16 @@ MujocoBackend::MujocoBackend(const MujocoSettings& settings)
   updateWall();
   applyForces(Vec2::Zero());
   mj_forward(m, d);
+  updateWall();
 }
 
 Vec2 MujocoBackend::wallSolref() const noexcept {
   // MuJoCo's direct solref (-k', -b') with a flat impedance d gives, for a contact of the
-  // tool body, a force (k' r + b' v) / ((1 - d) w) with w the body's translational
+  // tool_tip's body, a force (k' r + b' v) / ((1 - d) w) with w the body's translational
   // inverse weight at qpos0 (efc_diagApprox): k' = k (1 - d) w, b' = b (1 - d) w.
   const mjModel* m = model_.get();
   const double d = m->geom_solimp[mjNIMP * layout_.wall_geom + 1];
-  const double w = m->body_invweight0[2 * layout_.tool_body];
+  const double w = m->body_invweight0[2 * layout_.contact_body];
   return Vec2(-settings_.wall.stiffness_n_m * (1.0 - d) * w, -settings_.wall.damping_ns_m * (1.0 - d) * w);
 }
 
@@ -128,6 +139,8 @@ void MujocoBackend::updateWall() noexcept {
 }
 
 HalResult MujocoBackend::read(RawInputs& in) noexcept {
+  // A stalled read: the arm moves on under the held command (sim/sensor_path.hpp).
+  for (long k = sensors_.blockIfDue(sim::SimFault::Kind::kStall, time_s_); k > 0; --k) advance(last_volts_);
   Wrench ideal;
   if (settings_.sensors.fts_enabled) ideal = jr3Reading(settings_.sensors.fts_truth, sensorForce(), sensorMoment());
   return sensors_.read(in, q(), ideal, time_s_);
@@ -137,9 +150,7 @@ HalResult MujocoBackend::rereadCounter(int joint, std::uint32_t& raw) noexcept {
   return sensors_.rereadCounter(joint, raw, q());
 }
 
-HalResult MujocoBackend::write(const Vec2& volts) noexcept {
-  const HalResult fault = sensors_.checkWrite(time_s_);
-  if (!fault.ok) return fault;
+void MujocoBackend::advance(const Vec2& volts) noexcept {
   const double dt = 1.0 / settings_.sensors.rate_hz;
   const Vec2 torque = sensors_.commandToTorque(volts, dt);
   mjModel* m = model_.get();
@@ -156,11 +167,23 @@ HalResult MujocoBackend::write(const Vec2& volts) noexcept {
     mj_forward(m, d);  // JR3, contacts and wall force at the new state (mj_step's are the old one's)
     updateWall();
   }
+}
+
+HalResult MujocoBackend::write(const Vec2& volts) noexcept {
+  const HalResult fault = sensors_.checkWrite(time_s_);
+  if (!fault.ok) return fault;
+  for (long k = sensors_.blockIfDue(sim::SimFault::Kind::kOverrun, time_s_); k > 0; --k) advance(last_volts_);
+  last_volts_ = volts;
+  advance(volts);
+  if (divergenceCount(data_.get()) > 0) {
+    return HalResult::failure(5, "mujoco: the simulation diverged (bad qpos/qvel/qacc), MuJoCo reset its state");
+  }
   return HalResult::success();
 }
 
 void MujocoBackend::writeZero() noexcept {
   // Only records the command: the caller's cycle has ended, the arm is not advanced.
+  last_volts_.setZero();
   sensors_.clearCommand();
 }
 
