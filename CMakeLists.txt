@@ -11,11 +11,15 @@ endif()
 option(ARMD_BUILD_TESTS "Build the unit and integration tests" ON)
 option(ARMD_BUILD_BENCH "Build the Google Benchmark binary" ON)
 set(ARMD_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address,undefined or thread")
+option(ARMD_FUZZ "Build the libFuzzer targets (clang; tests/fuzz, issue 11)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(ARMD_SANITIZE)
-  add_compile_options(-fsanitize=${ARMD_SANITIZE} -fno-omit-frame-pointer)
+  add_compile_options(-fsanitize=${ARMD_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${ARMD_SANITIZE})
+endif()
+if(ARMD_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)  # coverage for libFuzzer in every library
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -61,6 +65,7 @@ add_library(armd_runtime STATIC
   src/runtime/realtime_loop.cpp
   src/runtime/command_server.cpp
   src/runtime/input_file.cpp
+  src/runtime/log_dir.cpp
 )
 target_include_directories(armd_runtime PUBLIC include)
 target_link_libraries(armd_runtime PUBLIC armd_core yaml-cpp spdlog::spdlog Threads::Threads)

@@ -27,6 +27,7 @@ add_executable(armd_runtime_tests
   runtime/test_cli.cpp
   runtime/test_command_server.cpp
   runtime/test_inputs.cpp
+  runtime/test_outputs.cpp
 )
 target_link_libraries(armd_runtime_tests PRIVATE armd_app GTest::gtest GTest::gtest_main)
 target_compile_definitions(armd_runtime_tests PRIVATE
@@ -62,3 +63,8 @@ endif()
 if(ARMD_WITH_COMEDI AND EXISTS ${PROJECT_SOURCE_DIR}/tests/comedi/CMakeLists.txt)
   add_subdirectory(${PROJECT_SOURCE_DIR}/tests/comedi ${CMAKE_CURRENT_BINARY_DIR}/comedi)
 endif()
+
+# Fuzz targets (issue 11): libFuzzer binaries with -DARMD_FUZZ=ON (clang), and in every
+# build a replay of their seed corpus and kept crashes as regression tests.
+add_subdirectory(fuzz)
+

@@ -9,7 +9,7 @@ armd=${ARMD:-build/armd}
 cfg=config/sim_estimate_hardware_like.yaml
 run() {  # name, --set arguments...
   local name=$1; shift
-  "$armd" --config "$cfg" --log-dir "$out/$name" "$@" > "$out/$name.log" 2>&1 || { cat "$out/$name.log"; exit 1; }
+  "$armd" --config "$cfg" --log-dir "$out/$name" --replace "$@" > "$out/$name.log" 2>&1 || { cat "$out/$name.log"; exit 1; }
 }
 mkdir -p "$out"
 run stages_on &

@@ -13,7 +13,7 @@ priority=80
 interval_us=333
 command -v cyclictest >/dev/null || { echo "cyclictest missing: apt-get install rt-tests"; exit 2; }
 mkdir -p "$out"
-"$armd" --config config/sim_realtime.yaml --log-dir "$out/armd" \
+"$armd" --config config/sim_realtime.yaml --log-dir "$out/armd" --replace \
   --set trajectory.phases.2.duration_s=0 --set run.max_duration_s="$seconds" \
   --set realtime.priority=$priority --set realtime.hard_limit_us=100000000 \
   --set realtime.max_consecutive_misses=1000000 --set realtime.socket="''" > "$out/armd.log" 2>&1

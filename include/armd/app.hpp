@@ -13,6 +13,7 @@ enum ExitCode : int {
   kExitConfig = 2,
   kExitHardware = 3,
   kExitSafety = 4,
+  kExitOutput = 5,  // the run ended normally, but an output could not be written after motion began
   kExitSigint = 130,
   kExitSigterm = 143,
 };
@@ -32,9 +33,11 @@ struct CliOptions {
   std::vector<std::string> overrides;  // --set dotted.key=value
   std::string log_dir;                 // --log-dir, overrides run.log_dir
   bool check_only = false;
+  bool replace_outputs = false;        // --replace: remove an earlier run's outputs in the log dir
   // kCtl
   std::string socket_path = "/tmp/armd-sim.sock";
   std::string ctl_command;
+  int ctl_timeout_ms = 5000;           // --timeout: no reply within it is an error (exit 3)
 };
 
 // Parses argv; returns false with a message for a usage error.

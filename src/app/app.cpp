@@ -14,6 +14,7 @@
 #include "armd/runtime/config.hpp"
 #include "armd/runtime/control_cycle.hpp"
 #include "armd/runtime/learned_params.hpp"
+#include "armd/runtime/log_dir.hpp"
 #include "armd/runtime/outputs.hpp"
 #include "armd/runtime/plan_report.hpp"
 #include "backends.hpp"
@@ -34,6 +35,7 @@ struct RunContext {
   bool has_learned = false;
   LearnedParams learned;
   std::string log_dir;
+  bool replace_outputs = false;
 };
 
 // Everything that can be rejected before anything is written or moved. Throws ConfigError.
@@ -52,30 +54,34 @@ void prepare(const CliOptions& options, RunContext* ctx) {
   ctx->plan = analyzePlan(cfg);
   if (!ctx->plan.errors.empty()) throw ConfigError(cfg.source_file + ": trajectory: " + ctx->plan.errors.front());
   ctx->log_dir = options.log_dir.empty() ? cfg.run.log_dir : options.log_dir;
+  ctx->replace_outputs = options.replace_outputs;
   ctx->loaded.source.effective["run"]["log_dir"] = ctx->log_dir;
 }
 
-// Creates DIR and its parents. Throws std::runtime_error.
-void makeDirectories(const std::string& dir) {
-  std::string partial;
-  std::stringstream ss(dir);
-  if (!dir.empty() && dir[0] == '/') partial = "/";
-  for (std::string part; std::getline(ss, part, '/');) {
-    if (part.empty()) continue;
-    partial += part + "/";
-    if (::mkdir(partial.c_str(), 0755) != 0 && errno != EEXIST) {
-      throw std::runtime_error(partial + ": cannot create log directory: " + std::strerror(errno));
-    }
-  }
+// What the CSV files of this run will take on disk, for the free-space check before motion:
+// the planned duration (or run.max_duration_s; 10 minutes for a run until stopped) at the
+// logging rates, with generous bytes per row.
+std::uint64_t expectedLogBytes(const Config& cfg, const PlanReport& plan) {
+  double duration_s = plan.planned_duration_s;
+  if (cfg.run.max_duration_s > 0.0) duration_s = std::min(duration_s, cfg.run.max_duration_s);
+  if (!(duration_s < 1e9)) duration_s = 600.0;
+  constexpr double kControlRowBytes = 1000.0;  // 61 columns, measured ~700
+  const double params_row_bytes =
+      18.0 * (1 + kParams + cfg.controller.rbf[0].nodeCount() + cfg.controller.rbf[1].nodeCount() + 4);
+  const double bytes = duration_s * cfg.run.control_log_rate_hz * kControlRowBytes +
+                       (duration_s / cfg.run.params_log_period_s + 2.0) * params_row_bytes;
+  return static_cast<std::uint64_t>(bytes);
 }
 
-void writeEffectiveConfig(const RunContext& ctx, const std::string& dir) {
+// Throws ConfigError (before motion: exit 2).
+void writeEffectiveConfig(const RunContext& ctx, const LogDirectory& dir) {
   YAML::Emitter e;
   e.SetDoublePrecision(17);
   e << YAML::Comment("effective configuration of this run: " + ctx.loaded.config.source_file +
                      " with defaults and --set applied");
   e << ctx.loaded.source.effective;
-  writeFileAtomic(dir + "effective_config.yaml", std::string(e.c_str()) + "\n");
+  std::string error;
+  if (!dir.writeAtomic("effective_config.yaml", std::string(e.c_str()) + "\n", &error)) throw ConfigError(error);
 }
 
 // Real-time privileges and the command socket, checked before anything is written.
@@ -128,21 +134,32 @@ ExitVerdict judge(const RunOutcome& outcome, const ControlCycle& cycle) {
 
 // After a clean stop the learned parameters go to the log dir and params.save; after a
 // fault the adaptation may have run on bad data: kept for diagnosis only, never over a
-// parameter file someone relies on.
-void saveLearned(const RunContext& ctx, const ControlCycle& cycle, const ExitVerdict& verdict, int signal_number,
-                 const std::string& dir) {
+// parameter file someone relies on. Written into the space reserved at open, so that a full
+// disk does not lose a training. Returns "" or what could not be written.
+std::string saveLearned(const RunContext& ctx, const ControlCycle& cycle, const ExitVerdict& verdict,
+                        int signal_number, LogDirectory& dir) {
   const Config& cfg = ctx.loaded.config;
   const double trained_s = static_cast<double>(cycle.stats().adapting_cycles) / cfg.run.rate_hz;
   const LearnedParams learned = captureLearnedParams(cycle.controller(), cfg.source_file,
                                                      trained_s + (ctx.has_learned ? ctx.learned.trained_s : 0.0));
   const bool clean_stop = verdict.exit_code == kExitCompleted || (signal_number != 0 && cfg.params.save_on_stop);
-  if (clean_stop) {
-    saveLearnedParams(dir + "learned_params.yaml", learned);
-    if (!cfg.params.save.empty()) saveLearnedParams(cfg.params.save, learned);
-  } else {
-    saveLearnedParams(dir + "learned_params_at_fault.yaml", learned);
-    spdlog::warn("learned parameters at the fault written to {}learned_params_at_fault.yaml only", dir);
+  const std::string name = clean_stop ? "learned_params.yaml" : "learned_params_at_fault.yaml";
+  std::string error;
+  if (!dir.writeReserved(ReserveSlot::kLearnedParams, name, learnedParamsToYaml(learned), &error)) {
+    spdlog::error("{}", error);
+    return error;
   }
+  if (!clean_stop) {
+    spdlog::warn("learned parameters at the fault written to {}/learned_params_at_fault.yaml only", dir.path());
+  } else if (!cfg.params.save.empty()) {
+    try {
+      saveLearnedParams(cfg.params.save, learned);
+    } catch (const std::exception& e) {
+      spdlog::error("params.save: {} (the learned parameters are in {}/learned_params.yaml)", e.what(), dir.path());
+      return e.what();
+    }
+  }
+  return "";
 }
 
 // Open -> run -> summarise.
@@ -163,8 +180,10 @@ int execute(RunContext& ctx) {
   struct ClearEmergency {
     ~ClearEmergency() { setEmergencyHal(nullptr); }
   } clear_emergency;
-  makeDirectories(ctx.log_dir);
-  const std::string dir = ctx.log_dir + "/";
+  LogDirectory dir;
+  if (!dir.open(ctx.log_dir, cfg.run.replace_outputs || ctx.replace_outputs, expectedLogBytes(cfg, ctx.plan), &error)) {
+    throw ConfigError(error);
+  }
   writeEffectiveConfig(ctx, dir);
 
   LogQueues queues;
@@ -194,15 +213,29 @@ int execute(RunContext& ctx) {
   logs.drainOnce();
 
   // Summarise: the learned parameters first, so that a full disk cannot lose a training.
-  const ExitVerdict verdict = judge(outcome, cycle);
-  saveLearned(ctx, cycle, verdict, outcome.signal_number, dir);
+  ExitVerdict verdict = judge(outcome, cycle);
+  const std::string learned_error = saveLearned(ctx, cycle, verdict, outcome.signal_number, dir);
   logs.flush();
+  // Outputs lost after motion began: the run's own end stands in summary.json; the exit code
+  // says 5 when it would otherwise have said 0.
+  std::string output_failures = logs.writeFailures();
+  if (!learned_error.empty()) output_failures += (output_failures.empty() ? "" : "; ") + learned_error;
+  if (!output_failures.empty() && verdict.exit_code == kExitCompleted) verdict.exit_code = kExitOutput;
   const RunSummaryInputs summary{cfg,        ctx.plan,   ctx.backend->truth(), ctx.backend->name(),
                                  cycle,      logs,       queues.dropped(),     outcome,
                                  verdict.exit_code,      verdict.reason,       wall_s,
-                                 realtime_run ? nullptr : &virtual_run,        realtime_run.get()};
-  writeFileAtomic(dir + "summary.json", summaryJson(summary));
+                                 realtime_run ? nullptr : &virtual_run,        realtime_run.get(),
+                                 output_failures};
+  std::string summary_error;
+  if (!dir.writeReserved(ReserveSlot::kSummary, "summary.json", summaryJson(summary), &summary_error)) {
+    spdlog::error("{}", summary_error);
+    if (verdict.exit_code == kExitCompleted) verdict.exit_code = kExitOutput;
+  }
   logRunResult(summary);
+  if (verdict.exit_code == kExitOutput) {
+    spdlog::error("run {} but outputs were lost: {} (exit {})", verdict.reason,
+                  output_failures.empty() ? summary_error : output_failures, static_cast<int>(kExitOutput));
+  }
   return verdict.exit_code;
 }
 
@@ -251,8 +284,9 @@ int runArmd(const CliOptions& options) {
   }
   try {
     return execute(ctx);
-  } catch (const ConfigError& e) {
+  } catch (const ConfigError& e) {  // before motion
     spdlog::error("{}", e.what());
+    spdlog::error("the arm was not moved (exit {})", static_cast<int>(kExitConfig));
     return kExitConfig;
   } catch (const std::exception& e) {
     spdlog::error("internal error: {}", e.what());

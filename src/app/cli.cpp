@@ -30,17 +30,25 @@ struct Parser {
         ->allow_extra_args(false);
     app.add_option("--log-dir", o->log_dir, "write this run's outputs to DIR (default: run.log_dir)")
         ->type_name("DIR");
+    app.add_flag("--replace", o->replace_outputs,
+                 "remove an earlier run's outputs from the log directory first (default: refuse such a directory; "
+                 "also run.replace_outputs)");
     ctl = app.add_subcommand("ctl", "send one command to a running daemon and print its reply");
     ctl->add_option("--socket", o->socket_path, "the daemon's command socket (realtime.socket_path)")
         ->type_name("PATH")
+        ->capture_default_str();
+    ctl->add_option("--timeout", o->ctl_timeout_ms, "give up after MS milliseconds without a reply")
+        ->type_name("MS")
+        ->check(CLI::Range(1, 600000))
         ->capture_default_str();
     ctl->add_option("command", o->ctl_command, "status | hold | retrain | estimate | save-params | stop")
         ->required();
     app.require_subcommand(0, 1);
     app.footer(
         "exit codes: 0 completed, 1 internal error, 2 usage/config error, 3 hardware error,\n"
-        "            4 safety stop, 130/143 (129/131) stopped by SIGINT/SIGTERM (SIGHUP/SIGQUIT)\n"
-        "            after a safe stop");
+        "            4 safety stop, 5 completed but an output could not be written (disk full,\n"
+        "            I/O error: see summary.json), 130/143 (129/131) stopped by SIGINT/SIGTERM\n"
+        "            (SIGHUP/SIGQUIT) after a safe stop");
   }
 };
 
@@ -76,12 +84,16 @@ bool parseCommandLine(int argc, char** argv, CliOptions* o, std::string* error) 
     *error = "no configuration given: use --config FILE";
     return false;
   }
+  if (p.app.count("--log-dir") > 0 && o->log_dir.empty()) {
+    *error = "--log-dir: empty path (give . for the current directory)";
+    return false;
+  }
   return true;
 }
 
 int runControlClient(const CliOptions& o) {
   std::string reply, error;
-  if (!sendCommand(o.socket_path, o.ctl_command, &reply, &error)) {
+  if (!sendCommand(o.socket_path, o.ctl_command, &reply, &error, o.ctl_timeout_ms)) {
     std::fprintf(stderr, "armd ctl: %s\n", error.c_str());
     return kExitHardware;
   }

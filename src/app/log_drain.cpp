@@ -5,10 +5,20 @@
 #include <chrono>
 
 #include "armd/runtime/learned_params.hpp"
+#include "armd/runtime/yaml_reader.hpp"
 
 namespace armd {
 
-LogDrain::LogDrain(const std::string& dir, const Config& cfg, LogQueues& queues)
+namespace {
+int createOrThrow(const LogDirectory& dir, const std::string& name) {
+  std::string error;
+  const int fd = dir.createFile(name, &error);
+  if (fd < 0) throw ConfigError(error);
+  return fd;
+}
+}  // namespace
+
+LogDrain::LogDrain(LogDirectory& dir, const Config& cfg, LogQueues& queues)
     : dir_(dir),
       cfg_(cfg),
       queues_(queues),
@@ -20,8 +30,9 @@ LogDrain::LogDrain(const std::string& dir, const Config& cfg, LogQueues& queues)
     lattice_[i] = cfg.controller.rbf[i];
     node_count_[i] = lattice_[i].nodeCount();
   }
-  control_csv_.open(dir + "control.csv", controlCsvHeader());
-  params_csv_.open(dir + "params.csv", paramsCsvHeader(lattice_));
+  control_csv_.open(createOrThrow(dir, "control.csv"), dir.path() + "/control.csv", controlCsvHeader());
+  params_csv_.open(createOrThrow(dir, "params.csv"), dir.path() + "/params.csv", paramsCsvHeader(lattice_));
+  if (control_csv_.failed() || params_csv_.failed()) throw ConfigError(writeFailures());
 }
 
 void LogDrain::drainOnce() {
@@ -43,6 +54,42 @@ void LogDrain::drainOnce() {
     if (compliance_.size() < kMaxComplianceRecords) compliance_.push_back(crec);
     else ++compliance_dropped_;
   }
+  reportFailures();
+}
+
+void LogDrain::reportFailures() {
+  if (control_csv_.failed() && !control_failure_reported_) {
+    control_failure_reported_ = true;
+    spdlog::error("{}; control.csv stops here, control goes on (lost rows are counted in summary.json)",
+                  control_csv_.errorText());
+  }
+  if (params_csv_.failed() && !params_failure_reported_) {
+    params_failure_reported_ = true;
+    spdlog::error("{}; params.csv stops here, control goes on", params_csv_.errorText());
+  }
+}
+
+std::string LogDrain::writeFailures() const {
+  std::string out;
+  for (const CsvFile* f : {&control_csv_, &params_csv_}) {
+    if (!f->failed()) continue;
+    out += (out.empty() ? "" : "; ") + f->errorText() + " (" + std::to_string(f->lostRows()) + " rows lost)";
+  }
+  if (failed_saves_.load() > 0) {
+    out += (out.empty() ? "" : "; ") + std::to_string(failed_saves_.load()) + " save-params not written";
+  }
+  return out;
+}
+
+bool LogDrain::tryRequestSave() {
+  const int requested = save_requests_.load(), done = saves_done_.load();
+  if (requested > done) {
+    if (queues_.params.dropped() == params_dropped_at_request_) return false;  // still on its way
+    saves_done_.store(requested);  // its record was dropped by a full queue: given up
+  }
+  params_dropped_at_request_ = queues_.params.dropped();
+  ++save_requests_;
+  return true;
 }
 
 void LogDrain::startThread(double period_ms) {
@@ -66,6 +113,7 @@ void LogDrain::stopThread() {
 void LogDrain::flush() {
   control_csv_.flush();
   params_csv_.flush();
+  reportFailures();
 }
 
 // save-params: the snapshot the control thread took, written as learned parameters.
@@ -80,14 +128,25 @@ void LogDrain::saveSnapshot(const ParamsRecord& r) {
   }
   p.source_config = cfg_.source_file;
   p.armd_version = ARMD_VERSION;
-  try {
-    saveLearnedParams(dir_ + "learned_params.yaml", p);
-    if (!cfg_.params.save.empty()) saveLearnedParams(cfg_.params.save, p);
-    spdlog::info("save-params: learned parameters at t = {:.3f} s written to {}learned_params.yaml", r.t_s, dir_);
-    ++saved_;
-  } catch (const std::exception& e) {
-    spdlog::error("save-params failed: {}", e.what());
+  std::string error;
+  bool ok = dir_.writeAtomic("learned_params.yaml", learnedParamsToYaml(p), &error);
+  if (ok && !cfg_.params.save.empty()) {
+    try {
+      saveLearnedParams(cfg_.params.save, p);
+    } catch (const std::exception& e) {
+      ok = false;
+      error = e.what();
+    }
   }
+  if (ok) {
+    spdlog::info("save-params: learned parameters at t = {:.3f} s written to {}/learned_params.yaml", r.t_s,
+                 dir_.path());
+    ++saved_;
+  } else {
+    spdlog::error("save-params failed: {}", error);
+    ++failed_saves_;
+  }
+  ++saves_done_;
 }
 
 }  // namespace armd

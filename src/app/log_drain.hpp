@@ -11,6 +11,7 @@
 
 #include "armd/runtime/config.hpp"
 #include "armd/runtime/force_scoring.hpp"
+#include "armd/runtime/log_dir.hpp"
 #include "armd/runtime/outputs.hpp"
 #include "armd/runtime/records.hpp"
 #include "armd/runtime/spsc_queue.hpp"
@@ -31,8 +32,13 @@ struct LogQueues {
 
 class LogDrain {
  public:
-  // Opens control.csv and params.csv in `dir` (ending in '/'). Throws std::runtime_error.
-  LogDrain(const std::string& dir, const Config& cfg, LogQueues& queues);
+  // Creates control.csv and params.csv in `dir`. Throws ConfigError (before motion).
+  //
+  // Write failures (issue 11, docs/config.md "Outputs"): a CSV whose write fails is cut back
+  // to its last whole row and logging into it stops; control goes on; the lost rows are
+  // counted and reported in summary.json, and the run exits 5 (kExitOutput) if it would
+  // otherwise have exited 0.
+  LogDrain(LogDirectory& dir, const Config& cfg, LogQueues& queues);
   ~LogDrain() { stopThread(); }
   LogDrain(const LogDrain&) = delete;
   LogDrain& operator=(const LogDrain&) = delete;
@@ -51,12 +57,24 @@ class LogDrain {
   std::uint64_t paramsRows() const { return params_csv_.rows(); }
   int savedSnapshots() const { return saved_.load(); }
 
+  // save-params (issue 11): one at a time. tryRequestSave() is false while an earlier
+  // request is still on its way to the disk (the operator gets "busy"); a request whose
+  // record the params queue dropped is given up after the drop is seen.
+  bool tryRequestSave();
+  void cancelSaveRequest() { --save_requests_; }
+
+  // Write failures so far ("" if none): files, errors, rows lost.
+  std::string writeFailures() const;
+  std::uint64_t lostRows() const { return control_csv_.lostRows() + params_csv_.lostRows(); }
+  int failedSaves() const { return failed_saves_.load(); }
+
  private:
   void saveSnapshot(const ParamsRecord& r);
+  void reportFailures();
 
   static constexpr std::size_t kMaxComplianceRecords = 30 * 60 * 100;  // 30 min at 100 Hz
 
-  std::string dir_;
+  LogDirectory& dir_;
   const Config& cfg_;
   LogQueues& queues_;
   RbfLattice lattice_[kJoints];
@@ -69,6 +87,10 @@ class LogDrain {
   std::thread thread_;
   std::atomic<bool> running_{false};
   std::atomic<int> saved_{0};
+  std::atomic<int> failed_saves_{0};
+  std::atomic<int> save_requests_{0}, saves_done_{0};
+  std::uint64_t params_dropped_at_request_ = 0;
+  bool control_failure_reported_ = false, params_failure_reported_ = false;
 };
 
 }  // namespace armd

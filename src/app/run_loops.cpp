@@ -125,7 +125,13 @@ RunOutcome RealtimeRun::run(const std::string& log_dir) {
     if (server_.isOpen()) {
       server_.serveOnce(20, [&](const std::string& line) {
         drainStatus();
-        return handleOperatorCommand(line, cfg_, cycle_, commands_, latest, have_status);
+        // save-params one at a time: a request while the previous one is still on its way
+        // to the disk is answered busy, never "ok" without being written (issue 11).
+        const bool save = line == "save-params";
+        if (save && !logs_.tryRequestSave()) return std::string("error: busy, the previous save-params is not written yet; try again");
+        std::string reply = handleOperatorCommand(line, cfg_, cycle_, commands_, latest, have_status);
+        if (save && reply.rfind("ok", 0) != 0) logs_.cancelSaveRequest();
+        return reply;
       });
     } else {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));

@@ -38,6 +38,7 @@ void installSignalHandlers() {
   g_signal = 0;
   for (int sig : kStopSignals) std::signal(sig, onStopSignal);
   std::signal(SIGPIPE, SIG_IGN);
+  std::signal(SIGXFSZ, SIG_IGN);  // a file-size limit makes write() fail (EFBIG): the output policy handles it
   for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) std::signal(sig, onFatalSignal);
   std::set_terminate(onTerminate);
 }

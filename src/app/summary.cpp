@@ -257,7 +257,9 @@ std::string summaryJson(const RunSummaryInputs& in) {
   s["log"] = {{"rows", in.logs.controlRows()},
               {"params_rows", in.logs.paramsRows()},
               {"dropped", in.queue_rows_dropped},
-              {"compliance_records_dropped", in.logs.complianceDropped()}};
+              {"compliance_records_dropped", in.logs.complianceDropped()},
+              {"rows_lost_to_write_errors", in.logs.lostRows()},
+              {"write_failures", in.output_failures}};
   return s.dump(2) + "\n";
 }
 

@@ -27,6 +27,7 @@ struct RunSummaryInputs {
   double wall_s;
   const VirtualClockRun* virtual_run;  // exactly one of these two
   const RealtimeRun* realtime_run;
+  const std::string& output_failures;  // "" or what could not be written after motion began
 };
 
 // "completed", "safety_stop", ... as summary.json says it.

@@ -263,6 +263,23 @@ bool designEllipticLowpass(const EllipticSpec& spec, double rate_hz, SosCoeffici
     out->sections[s] = {gain * sections[s].b[0], gain * sections[s].b[1], gain * sections[s].b[2],
                         sections[s].a[0],        sections[s].a[1],        sections[s].a[2]};
   }
+  // Numbers the design cannot honour in double precision (a cut-off far below the rate, a
+  // vanishing ripple) give poles on or outside the unit circle or a broken pass-band: such
+  // a "filter" is refused rather than run (issue 11).
+  for (int s = 0; s < out->count; ++s) {
+    const auto& c = out->sections[s];
+    for (double v : c)
+      if (!std::isfinite(v)) return false;
+    const double a1 = c[4], a2 = c[5];
+    if (!(std::abs(a2) < 1.0 - 1e-12 && std::abs(a1) < 1.0 + a2 - 1e-12)) return false;  // stability triangle
+  }
+  const double dc_db = 20.0 * std::log10(std::abs(out->dcGain()));
+  if (!(std::abs(dc_db) <= spec.passband_ripple_db + 1e-6)) return false;
+  const double delay_s = out->groupDelayS(0.0, rate_hz);
+  if (!std::isfinite(delay_s) || !(delay_s > 0.0)) return false;
+  // Pass-band edge within the ripple; at Nyquist (analog infinity) at least the attenuation.
+  if (!(out->magnitudeDb(spec.cutoff_hz, rate_hz) >= -spec.passband_ripple_db - 1e-3)) return false;
+  if (!(out->magnitudeDb(0.5 * rate_hz * (1.0 - 1e-9), rate_hz) <= -spec.stopband_attenuation_db + 0.5)) return false;
   return true;
 }
 

@@ -1,5 +1,8 @@
 #include "armd/runtime/config.hpp"
 
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdlib>
 
@@ -21,9 +24,11 @@ void readRun(const YamlSection& s, RunSettings* run) {
   const std::string dof = s.choice("dof", "two", {"two", "pitch", "roll"});
   run->dof = dof == "pitch" ? DofMode::kPitchOnly : dof == "roll" ? DofMode::kRollOnly : DofMode::kTwoDof;
   run->log_dir = s.text("log_dir", run->log_dir);
-  run->control_log_rate_hz = s.number("control_log_rate_hz", run->control_log_rate_hz, Range::positive());
+  if (run->log_dir.empty()) s.fail("log_dir", "must not be empty (give \".\" for the current directory)");
+  run->replace_outputs = s.boolean("replace_outputs", run->replace_outputs);
+  run->control_log_rate_hz = s.number("control_log_rate_hz", run->control_log_rate_hz, Range::between(0.1, 20000.0));
   if (run->control_log_rate_hz > run->rate_hz) s.fail("control_log_rate_hz", "must not exceed run.rate_hz");
-  run->params_log_period_s = s.number("params_log_period_s", run->params_log_period_s, Range::positive());
+  run->params_log_period_s = s.number("params_log_period_s", run->params_log_period_s, Range::between(0.01, 1e6));
   run->max_duration_s = s.number("max_duration_s", run->max_duration_s, Range::nonNegative());
   s.finish();
 }
@@ -37,7 +42,7 @@ void readArm(const YamlSection& s, ArmSettings* arm) {
   const Vec2 km = s.vec2("torque_constant_nm_per_a", Vec2(0.0855, 0.0855), Range::positive());
   const Vec2 mon = s.vec2("current_monitor_a_per_v", Vec2(2.0, 2.0), Range::positive());
   const Vec2 cmd = s.vec2("command_a_per_v", Vec2(0.5, 0.5), Range::positive());
-  const Vec2 lim = s.vec2("output_limit_v", Vec2(5.0, 5.0), Range{0.0, 10.0, true});
+  const Vec2 lim = s.vec2("output_limit_v", Vec2(5.0, 5.0), Range::between(0.1, 10.0));
   for (int i = 0; i < kJoints; ++i) {
     arm->drive[i] = DriveConstants{gear[i], km[i], cpr[i], mon[i], cmd[i], lim[i]};
   }
@@ -62,8 +67,10 @@ void readState(const YamlSection& s, JointStateSettings* st) {
 
 PdGains readGains(const YamlSection& s, const PdGains& fallback) {
   PdGains g;
-  g.kp = s.vec2("kp", fallback.kp, Range::positive());
-  g.kd = s.vec2("kd", fallback.kd, Range::positive());
+  // Bounds two orders above the thesis's test gains (Table A.3): beyond them the loop
+  // saturates at the first cycle.
+  g.kp = s.vec2("kp", fallback.kp, Range{0.0, 1e7, true});
+  g.kd = s.vec2("kd", fallback.kd, Range{0.0, 1e5, true});
   s.finish();
   return g;
 }
@@ -71,13 +78,13 @@ PdGains readGains(const YamlSection& s, const PdGains& fallback) {
 void readController(const YamlSection& s, ControllerSettings* c, Vec9* initial_a_hat) {
   c->train = readGains(s.section("train"), c->train);
   c->test = readGains(s.section("test"), c->test);
-  c->deadzone_phi = s.number("deadzone_phi", c->deadzone_phi, Range::positive());
-  c->gamma = vec9(s, "gamma", c->gamma, Range::nonNegative());
-  *initial_a_hat = vec9(s, "initial_a_hat", Vec9::Zero(), Range::between(-1e3, 1e3));
+  c->deadzone_phi = s.number("deadzone_phi", c->deadzone_phi, Range{0.0, 0.1, true});
+  c->gamma = vec9(s, "gamma", c->gamma, Range::between(0.0, 1e6));
+  *initial_a_hat = vec9(s, "initial_a_hat", Vec9::Zero(), Range::between(-1e3, 1e3));  // = kMaxAHat of learned files
 
   const YamlSection rbf = s.section("rbf");
-  c->gamma_c = rbf.number("gamma_c", c->gamma_c, Range::nonNegative());
-  const Vec2 h = rbf.vec2("h", Vec2(c->rbf[0].h, c->rbf[1].h), Range::positive());
+  c->gamma_c = rbf.number("gamma_c", c->gamma_c, Range::between(0.0, 1e6));
+  const Vec2 h = rbf.vec2("h", Vec2(c->rbf[0].h, c->rbf[1].h), Range::between(0.1, 1000.0));  // nodes per rad/s
   const Vec2 kmin = rbf.vec2("k_min", Vec2(c->rbf[0].k_min, c->rbf[1].k_min), Range::between(-1000, 1000));
   const Vec2 kmax = rbf.vec2("k_max", Vec2(c->rbf[0].k_max, c->rbf[1].k_max), Range::between(-1000, 1000));
   for (int i = 0; i < kJoints; ++i) {
@@ -85,6 +92,7 @@ void readController(const YamlSection& s, ControllerSettings* c, Vec9* initial_a
     if (kmax[i] != std::floor(kmax[i])) rbf.fail("k_max", "node indices must be integers");
     c->rbf[i] = RbfLattice{h[i], static_cast<int>(kmin[i]), static_cast<int>(kmax[i])};
     if (c->rbf[i].k_max < c->rbf[i].k_min) rbf.fail("k_max", "must not be below k_min");
+    if (c->rbf[i].nodeCount() < 3) rbf.fail("k_max", "a friction network needs at least 3 nodes per joint");
     if (c->rbf[i].nodeCount() > kMaxRbfNodes) {
       rbf.fail("k_max", "at most " + std::to_string(kMaxRbfNodes) + " nodes per joint");
     }
@@ -216,14 +224,15 @@ void readEstimator(const YamlSection& s, double rate_hz, EstimatorSettings* e) {
   if (e->shadow == e->main) s.fail("shadow", "must differ from estimator.main (or be none)");
   const YamlSection f = s.section("filter");
   e->filter.order = f.integer("order", e->filter.order, Range::between(1, 2 * kMaxSosSections));
-  e->filter.passband_ripple_db = f.number("passband_ripple_db", e->filter.passband_ripple_db, Range::positive());
+  e->filter.passband_ripple_db = f.number("passband_ripple_db", e->filter.passband_ripple_db, Range::between(0.001, 10.0));
   e->filter.stopband_attenuation_db =
-      f.number("stopband_attenuation_db", e->filter.stopband_attenuation_db, Range::positive());
-  e->filter.cutoff_hz = f.number("cutoff_hz", e->filter.cutoff_hz, Range::positive());
+      f.number("stopband_attenuation_db", e->filter.stopband_attenuation_db, Range::between(1.0, 150.0));
+  e->filter.cutoff_hz = f.number("cutoff_hz", e->filter.cutoff_hz, Range{0.0, 0.5 * rate_hz, true});
   SosCoefficients probe;
   if (!designEllipticLowpass(e->filter, rate_hz, &probe)) {
-    f.fail("", "no elliptic filter with these numbers at run.rate_hz (need stopband > ripple, cut-off below " +
-                   std::to_string(rate_hz / 2) + " Hz)");
+    f.fail("", "no usable elliptic filter with these numbers at run.rate_hz (need stopband > ripple, cut-off below " +
+                   std::to_string(rate_hz / 2) + " Hz and not so far below the rate that the design loses its "
+                   "pass-band, stopband or stability in double precision)");
   }
   f.finish();
   const YamlSection m = s.section("momentum");
@@ -325,6 +334,20 @@ void readRealtime(const YamlSection& s, RealtimeSettings* r) {
 void readParams(const YamlSection& s, ParamsSettings* p) {
   p->load = s.text("load", p->load);
   p->save = s.text("save", p->save);
+  if (!p->save.empty()) {
+    // Refused now rather than after the whole run (issue 11); nothing is created.
+    const std::string::size_type slash = p->save.rfind('/');
+    const std::string parent = slash == std::string::npos ? "." : slash == 0 ? "/" : p->save.substr(0, slash);
+    struct stat st;
+    if (slash + 1 == p->save.size()) s.fail("save", "'" + p->save + "' names a directory, not a file");
+    if (::stat(parent.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
+      s.fail("save", "directory '" + parent + "' does not exist");
+    }
+    if (::access(parent.c_str(), W_OK | X_OK) != 0) s.fail("save", "directory '" + parent + "' is not writable");
+    if (::lstat(p->save.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+      s.fail("save", "'" + p->save + "' exists and is not a regular file");
+    }
+  }
   p->save_on_stop = s.boolean("save_on_stop", p->save_on_stop);
   s.finish();
 }
@@ -398,6 +421,10 @@ void loadConfig(const std::string& path, const std::vector<std::string>& overrid
   readCompliance(compliance, &cfg.compliance);
   cfg.compliance.admittance.links = cfg.arm.links;
   cfg.compliance.admittance.soft_limit_rad = cfg.arm.soft_limit_rad;
+  if (!(cfg.compliance.admittance.soft_limit_margin_rad < cfg.arm.soft_limit_rad.minCoeff())) {
+    compliance.fail("soft_limit_margin_rad", "must be below arm.soft_limit_rad of both joints (" +
+                                                 std::to_string(cfg.arm.soft_limit_rad.minCoeff()) + " rad)");
+  }
   cfg.compliance.admittance.pinv_min_singular_m = cfg.estimator.post.pinv_min_singular_m;
   cfg.compliance.admittance.pinv_damping_m = cfg.estimator.post.pinv_damping_m;
   if (cfg.compliance.enabled && cfg.compliance.source == ComplianceSource::kSensor && !cfg.fts.enabled) {

@@ -81,13 +81,14 @@ LearnedParams loadLearnedParams(const std::string& path) {
   if (!top.has("joints")) top.fail("joints", "missing dimension");
   if (top.integer("joints", 0, Range::any()) != kJoints) top.fail("joints", "expected 2 joints");
   if (!top.has("a_hat")) top.fail("a_hat", "missing");
-  const std::vector<double> a = top.numbers("a_hat", {}, kParams, Range::any());
+  // The same limits as the configuration's controller.initial_a_hat (issue 11).
+  const std::vector<double> a = top.numbers("a_hat", {}, kParams, Range::between(-kMaxAHat, kMaxAHat));
   for (int k = 0; k < kParams; ++k) p.a_hat[k] = a[k];
   for (int i = 0; i < kJoints; ++i) {
     const std::string key = "joint" + std::to_string(i + 1);
     if (!top.has(key)) top.fail(key, "missing");
     const YamlSection j = top.section(key);
-    p.lattice[i].h = j.requiredNumber("rbf_h", Range::positive());
+    p.lattice[i].h = j.requiredNumber("rbf_h", Range::between(0.1, 1000.0));
     if (!j.has("rbf_k_min")) j.fail("rbf_k_min", "missing");
     if (!j.has("rbf_k_max")) j.fail("rbf_k_max", "missing");
     p.lattice[i].k_min = j.integer("rbf_k_min", 0, Range::between(-1000, 1000));
@@ -96,8 +97,10 @@ LearnedParams loadLearnedParams(const std::string& path) {
     if (nodes < 1 || nodes > kMaxRbfNodes) j.fail("rbf_k_max", "lattice size out of range");
     const YAML::Node c = j.raw("rbf_coefficients_nm");
     if (!c || !c.IsSequence()) j.fail("rbf_coefficients_nm", "missing or not a list");
-    p.rbf[i] = j.numbers("rbf_coefficients_nm", {}, static_cast<std::size_t>(nodes), Range::any());
-    const std::vector<double> h = j.numbers("hinge_nm", {0.0, 0.0}, 2, Range::any());
+    p.rbf[i] = j.numbers("rbf_coefficients_nm", {}, static_cast<std::size_t>(nodes),
+                         Range::between(-kMaxLearnedTorqueNm, kMaxLearnedTorqueNm));
+    const std::vector<double> h =
+        j.numbers("hinge_nm", {0.0, 0.0}, 2, Range::between(-kMaxLearnedTorqueNm, kMaxLearnedTorqueNm));
     p.hinge[i][0] = h[0];
     p.hinge[i][1] = h[1];
     j.finish();

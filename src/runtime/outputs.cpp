@@ -3,7 +3,10 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cstdarg>
+#include <cstdio>
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -12,8 +15,10 @@
 namespace armd {
 
 void writeFileAtomic(const std::string& path, const std::string& content) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  static int counter = 0;
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(++counter);
+  // O_EXCL | O_NOFOLLOW: a file or symlink planted under the temporary name is never written through.
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
   if (fd < 0) throw std::runtime_error(path + ": cannot create: " + std::strerror(errno));
   std::size_t done = 0;
   while (done < content.size()) {
@@ -40,25 +45,88 @@ void writeFileAtomic(const std::string& path, const std::string& content) {
 }
 
 CsvFile::~CsvFile() {
-  if (file_) std::fclose(file_);
+  flush();
+  if (fd_ >= 0) ::close(fd_);
 }
 
-void CsvFile::open(const std::string& path, const std::string& header) {
-  file_ = std::fopen(path.c_str(), "w");
-  if (!file_) throw std::runtime_error(path + ": cannot create: " + std::strerror(errno));
-  path_ = path;
-  std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
-  std::fputs(header.c_str(), file_);
-  std::fputc('\n', file_);
+void CsvFile::open(int fd, const std::string& name, const std::string& header) {
+  fd_ = fd;
+  name_ = name;
+  buffer_.reserve(kBufferBytes + 4096);
+  append(header.data(), header.size());
+  append("\n", 1);
+  row_start_ = buffer_.size();
+  writeBuffer();  // the header on disk at once
 }
 
-void CsvFile::flush() {
-  if (file_ && std::fflush(file_) != 0) throw std::runtime_error(path_ + ": write failed: " + std::strerror(errno));
+std::string CsvFile::errorText() const {
+  return error_ == 0 ? std::string() : name_ + ": write failed: " + std::strerror(error_);
 }
 
-namespace {
-void pair(std::FILE* f, const double v[kJoints]) { std::fprintf(f, ",%.10g,%.10g", v[0], v[1]); }
-}  // namespace
+void CsvFile::append(const char* text, std::size_t size) { buffer_.append(text, size); }
+
+void CsvFile::appendf(const char* format, ...) {
+  char cell[64];
+  va_list args;
+  va_start(args, format);
+  const int n = std::vsnprintf(cell, sizeof cell, format, args);
+  va_end(args);
+  if (n > 0) append(cell, std::min<std::size_t>(static_cast<std::size_t>(n), sizeof cell - 1));
+}
+
+void CsvFile::endRow() {
+  if (error_ != 0) {  // logging stopped: count, do not keep
+    buffer_.resize(row_start_);
+    ++lost_rows_;
+    return;
+  }
+  append("\n", 1);
+  row_start_ = buffer_.size();
+  ++buffered_rows_;
+  if (buffer_.size() >= kBufferBytes) writeBuffer();
+}
+
+bool CsvFile::writeBuffer() {
+  if (fd_ < 0 || error_ != 0) return error_ == 0;
+  std::size_t done = 0;
+  while (done < row_start_) {
+    const ssize_t n = ::write(fd_, buffer_.data() + done, row_start_ - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      error_ = n < 0 ? errno : EIO;
+      // Keep the whole rows that made it to disk; cut the partly written one.
+      std::size_t keep = 0;
+      std::uint64_t kept_rows = 0;
+      for (std::size_t i = 0; i < done; ++i) {
+        if (buffer_[i] == '\n') {
+          keep = i + 1;
+          ++kept_rows;
+        }
+      }
+      if (rows_ == 0 && written_bytes_ == 0 && kept_rows > 0) --kept_rows;  // the header line is no row
+      written_bytes_ += static_cast<off_t>(keep);
+      if (::ftruncate(fd_, written_bytes_) == 0) ::lseek(fd_, written_bytes_, SEEK_SET);
+      rows_ += kept_rows;
+      buffered_rows_ -= std::min(buffered_rows_, kept_rows);
+      lost_rows_ += buffered_rows_;
+      buffered_rows_ = 0;
+      buffer_.clear();
+      row_start_ = 0;
+      return false;
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  // Whole rows only: count them once the block is on disk.
+  written_bytes_ += static_cast<off_t>(done);
+  rows_ += buffered_rows_;
+  buffered_rows_ = 0;
+  buffer_.erase(0, done);
+  row_start_ = buffer_.size();
+  return true;
+}
+
+bool CsvFile::flush() { return writeBuffer(); }
+
 
 std::string controlCsvHeader() {
   return "t_s,phase,adapting,q_d1_rad,q_d2_rad,dq_d1_rad_s,dq_d2_rad_s,ddq_d1_rad_s2,ddq_d2_rad_s2,"
@@ -73,32 +141,33 @@ std::string controlCsvHeader() {
 }
 
 void CsvFile::writeControl(const ControlRecord& r) {
-  std::fprintf(file_, "%.6f,%d,%d", r.t_s, r.phase, r.adapting);
-  pair(file_, r.q_d);
-  pair(file_, r.dq_d);
-  pair(file_, r.ddq_d);
-  pair(file_, r.q);
-  pair(file_, r.dq);
-  pair(file_, r.e);
-  pair(file_, r.s);
-  pair(file_, r.tau_cmd_nm);
-  pair(file_, r.friction_hat_nm);
-  pair(file_, r.command_v);
-  pair(file_, r.tau_measured_nm);
-  pair(file_, r.q_true);
-  pair(file_, r.ddq_filtered);
-  pair(file_, r.tau_residual_raw_nm);
-  pair(file_, r.tau_residual_nm);
-  pair(file_, r.tau_momentum_nm);
-  pair(file_, r.tau_main_nm);
+  if (fd_ < 0) return;
+  const auto pair = [this](const double v[kJoints]) { appendf(",%.10g,%.10g", v[0], v[1]); };
+  appendf("%.6f,%d,%d", r.t_s, r.phase, r.adapting);
+  pair(r.q_d);
+  pair(r.dq_d);
+  pair(r.ddq_d);
+  pair(r.q);
+  pair(r.dq);
+  pair(r.e);
+  pair(r.s);
+  pair(r.tau_cmd_nm);
+  pair(r.friction_hat_nm);
+  pair(r.command_v);
+  pair(r.tau_measured_nm);
+  pair(r.q_true);
+  pair(r.ddq_filtered);
+  pair(r.tau_residual_raw_nm);
+  pair(r.tau_residual_nm);
+  pair(r.tau_momentum_nm);
+  pair(r.tau_main_nm);
   for (const double* v : {r.f_main_n, r.f_shadow_n, r.f_reference_n, r.f_sensor_n, r.f_true_n}) {
-    std::fprintf(file_, ",%.8g,%.8g,%.8g", v[0], v[1], v[2]);
+    appendf(",%.8g,%.8g,%.8g", v[0], v[1], v[2]);
   }
-  pair(file_, r.q_nominal);
-  std::fprintf(file_, ",%.8g,%.8g,%.8g,%.8g,%.8g,%.8g", r.deflection_m[0], r.deflection_m[1], r.deflection_m[2],
-               r.f_compliance_n[0], r.f_compliance_n[1], r.f_compliance_n[2]);
-  std::fputc('\n', file_);
-  ++rows_;
+  pair(r.q_nominal);
+  appendf(",%.8g,%.8g,%.8g", r.deflection_m[0], r.deflection_m[1], r.deflection_m[2]);
+  appendf(",%.8g,%.8g,%.8g", r.f_compliance_n[0], r.f_compliance_n[1], r.f_compliance_n[2]);
+  endRow();
 }
 
 std::string paramsCsvHeader(const RbfLattice lattice[kJoints]) {
@@ -112,13 +181,13 @@ std::string paramsCsvHeader(const RbfLattice lattice[kJoints]) {
 }
 
 void CsvFile::writeParams(const ParamsRecord& r, const int node_count[kJoints]) {
-  std::fprintf(file_, "%.6f", r.t_s);
-  for (double a : r.a_hat) std::fprintf(file_, ",%.10g", a);
+  if (fd_ < 0) return;
+  appendf("%.6f", r.t_s);
+  for (double a : r.a_hat) appendf(",%.10g", a);
   for (int i = 0; i < kJoints; ++i)
-    for (int n = 0; n < node_count[i]; ++n) std::fprintf(file_, ",%.10g", r.rbf[i][n]);
-  for (int i = 0; i < kJoints; ++i) std::fprintf(file_, ",%.10g,%.10g", r.hinge[i][0], r.hinge[i][1]);
-  std::fputc('\n', file_);
-  ++rows_;
+    for (int n = 0; n < node_count[i]; ++n) appendf(",%.10g", r.rbf[i][n]);
+  for (int i = 0; i < kJoints; ++i) appendf(",%.10g,%.10g", r.hinge[i][0], r.hinge[i][1]);
+  endRow();
 }
 
 }  // namespace armd

@@ -23,7 +23,13 @@ std::string YamlSection::dotted(const std::string& key) const {
 
 std::string YamlSection::where(const std::string& key) const {
   const std::string name = dotted(key);
-  if (source_.overridden.count(name)) return "--set " + name;
+  // Blame the --set that gave this value (itself or a map above it) rather than the file.
+  std::string inner_set;
+  for (const std::string& set : source_.overridden) {
+    if (name == set) return "--set " + set;
+    if (name.rfind(set + ".", 0) == 0) return "--set " + set + ": " + name;
+    if (set.rfind(name + ".", 0) == 0) inner_set = set;
+  }
   int line = -1;
   YAML::Node n = key.empty() ? node_ : child(key);
   if (n && n.Mark().line >= 0) line = n.Mark().line;
@@ -32,6 +38,7 @@ std::string YamlSection::where(const std::string& key) const {
   out << source_.file;
   if (line >= 0) out << ":" << line + 1;
   out << ": " << name;
+  if (!inner_set.empty()) out << " (with --set " << inner_set << ")";
   return out.str();
 }
 
@@ -257,21 +264,15 @@ void YamlSection::finish() const {
   std::set<std::string> seen;
   for (auto it = node_.begin(); it != node_.end(); ++it) {
     const std::string key = printableText(it->first.Scalar());
-    if (!seen.insert(key).second) {
-      throw ConfigError(source_.file + ":" + std::to_string(it->first.Mark().line + 1) + ": " + dotted(key) +
-                        ": key given twice");
+    const std::string name = dotted(key);
+    // The --set that brought this key (itself or a map above it), else the file and line.
+    std::string origin = source_.file + ":" + std::to_string(it->first.Mark().line + 1) + ": " + name;
+    for (const std::string& set : source_.overridden) {
+      if (name == set) origin = "--set " + set;
+      else if (name.rfind(set + ".", 0) == 0) origin = "--set " + set + ": " + name;
     }
-    if (!used_.count(key)) {
-      std::ostringstream out;
-      const std::string name = dotted(key);
-      if (source_.overridden.count(name)) {
-        out << "--set " << name;
-      } else {
-        out << source_.file << ":" << it->first.Mark().line + 1 << ": " << name;
-      }
-      out << ": unknown key (see docs/config.md for the schema)";
-      throw ConfigError(out.str());
-    }
+    if (!seen.insert(key).second) throw ConfigError(origin + ": key given twice");
+    if (!used_.count(key)) throw ConfigError(origin + ": unknown key (see docs/config.md for the schema)");
   }
 }
 

@@ -179,3 +179,71 @@ TEST(Inputs, PushScriptMatchesThePlainSumAndLimitsOverlap) {
 
 }  // namespace
 }  // namespace armd
+
+namespace armd {
+namespace {
+
+// Everything the run would reject late is refused at load (issue 11, "passes --check,
+// fails late"): each case of the issue, one --set each, error naming the key.
+TEST(Validation, ValuesTheRunWouldRejectLateAreRefusedAtLoad) {
+  TempDir dir;
+  struct Case {
+    std::string set, key;
+  };
+  const std::vector<Case> cases = {
+      {"compliance.soft_limit_margin_rad=100", "compliance.soft_limit_margin_rad: must be below arm.soft_limit_rad"},
+      {"estimator.filter={order: 16, passband_ripple_db: 0.01, stopband_attenuation_db: 200, cutoff_hz: 0.000001}",
+       "estimator.filter.stopband_attenuation_db: value 200 out of range"},
+      {"estimator.filter.cutoff_hz=0.000001", "estimator.filter (with --set estimator.filter.cutoff_hz): no usable elliptic filter"},
+      {"estimator.filter={order: 16, passband_ripple_db: 0.01, stopband_attenuation_db: 100, cutoff_hz: 0.000001}",
+       "estimator.filter: no usable elliptic filter"},
+      {"estimator.filter.passband_ripple_db=1e-300", "estimator.filter.passband_ripple_db: value"},
+      {"params.save=" + dir.path() + "/missing/p.yaml", "params.save: directory '" + dir.path() + "/missing' does not exist"},
+      {"params.save=" + dir.path(), "params.save: '" + dir.path() + "' exists and is not a regular file"},
+      {"controller.test.kp=[1e308, 1e308]", "controller.test.kp: value 1e+308 out of range"},
+      {"controller.gamma=[1e300, 10, 1000, 10, 10, 10, 10, 1000, 1000]", "controller.gamma: value 1e+300 out of range"},
+      {"arm.output_limit_v=[1e-300, 5]", "arm.output_limit_v: value 1e-300 out of range"},
+      {"controller.rbf.h=[1e-300, 10.5]", "controller.rbf.h: value 1e-300 out of range"},
+      {"controller.rbf.k_max=[-20, -20]", "controller.rbf.k_max: a friction network needs at least 3 nodes"},
+      {"controller.deadzone_phi=1e300", "controller.deadzone_phi: value 1e+300 out of range"},
+      {"run.control_log_rate_hz=1e-300", "run.control_log_rate_hz: value 1e-300 out of range"},
+      {"run.params_log_period_s=1e-9", "run.params_log_period_s: value 1e-09 out of range"},
+      {"run.log_dir=''", "run.log_dir: must not be empty"},
+  };
+  for (const Case& c : cases) {
+    const std::string err = loadError(sourcePath("config/sim_estimate_stationary.yaml"), {c.set});
+    EXPECT_NE(err.find(c.key.substr(0, c.key.find(':'))), std::string::npos) << c.set << ": " << err;
+    EXPECT_NE(err.find("--set "), std::string::npos) << c.set << ": " << err;
+    EXPECT_NE(err.find(c.key.substr(c.key.find(':'))), std::string::npos) << c.set << ": " << err;
+  }
+  // The shipped values still design a filter.
+  EXPECT_EQ(loadError(sourcePath("config/sim_estimate_stationary.yaml")), "");
+}
+
+TEST(Validation, LearnedValuesBeyondTheConfigsLimitsAreRefused) {
+  TempDir dir;
+  LoadedConfig loaded;
+  loadConfig(sourcePath(kTrain), {}, &loaded);
+  AdaptiveController controller;
+  ASSERT_TRUE(controller.configure(loaded.config.controller));
+  LearnedParams p = captureLearnedParams(controller, "test", 1.0);
+  saveLearnedParams(dir / "ok.yaml", p);
+  EXPECT_NO_THROW(loadLearnedParams(dir / "ok.yaml"));
+  for (int which = 0; which < 3; ++which) {
+    LearnedParams bad = p;
+    if (which == 0) bad.a_hat[2] = 1e300;
+    if (which == 1) bad.rbf[0][3] = -1e300;
+    if (which == 2) bad.hinge[1][0] = 5e3;
+    saveLearnedParams(dir / "bad.yaml", bad);
+    try {
+      loadLearnedParams(dir / "bad.yaml");
+      ADD_FAILURE() << "accepted case " << which;
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("out of range"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(dir / "bad.yaml:"), std::string::npos) << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace armd

@@ -24,6 +24,7 @@ struct RunSettings {
   double rate_hz = 3000.0;
   DofMode dof = DofMode::kTwoDof;
   std::string log_dir = "logs";
+  bool replace_outputs = false;  // an earlier run's outputs in log_dir: removed (true) or refused (false)
   double control_log_rate_hz = 100.0;
   double params_log_period_s = 20.0;
   double max_duration_s = 0.0;  // end the run after this much time (0 = when the plan ends)

@@ -10,6 +10,10 @@
 namespace armd {
 
 constexpr int kLearnedParamsFormat = 1;
+// Limits on what a learned-parameter file may hold: the same as controller.initial_a_hat,
+// and friction torques far beyond what the drives can produce (~70 N m) are corrupt.
+constexpr double kMaxAHat = 1e3;
+constexpr double kMaxLearnedTorqueNm = 1e3;
 
 struct LearnedParams {
   Vec9 a_hat = Vec9::Zero();

@@ -1,0 +1,263 @@
+// Outputs (issue 11): a run owns its log directory (lock, no mixing with an earlier run's
+// files, no following planted symlinks), space is checked and reserved, and a write
+// failure mid-run keeps control going, keeps whole rows, writes the learned parameters
+// and summary, and exits 5.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <dirent.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <thread>
+
+#include "../support/run_util.hpp"
+#include "armd/runtime/command_server.hpp"
+#include "armd/runtime/learned_params.hpp"
+#include "armd/runtime/log_dir.hpp"
+#include "armd/runtime/outputs.hpp"
+
+namespace armd {
+namespace {
+
+using test::exists;
+using test::readFile;
+using test::runArmdBinary;
+using test::TempDir;
+using test::writeFile;
+
+std::vector<std::string> filesIn(const std::string& dir) {
+  std::vector<std::string> names;
+  DIR* d = ::opendir(dir.c_str());
+  for (const dirent* e; d && (e = ::readdir(d));) {
+    const std::string n = e->d_name;
+    if (n != "." && n != "..") names.push_back(n);
+  }
+  if (d) ::closedir(d);
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+TEST(LogDirectory, OneRunAtATime) {
+  TempDir dir;
+  LogDirectory first, second;
+  std::string error;
+  ASSERT_TRUE(first.open(dir / "run", false, 0, &error)) << error;
+  EXPECT_FALSE(second.open(dir / "run", true, 0, &error));
+  EXPECT_NE(error.find("another armd run (pid " + std::to_string(::getpid()) + ") is writing into this log directory"),
+            std::string::npos)
+      << error;
+}
+
+TEST(LogDirectory, RefusesAnEarlierRunsOutputsUnlessToldToReplaceThem) {
+  TempDir dir;
+  ASSERT_EQ(::mkdir((dir / "run").c_str(), 0755), 0);
+  writeFile(dir / "run/summary.json", "{\"exit_reason\": \"completed\"}\n");  // a killed run's stale summary
+  writeFile(dir / "run/control.csv", "t_s\n1\n");
+  writeFile(dir / "run/notes.txt", "the operator's own file\n");
+  std::string error;
+  {
+    LogDirectory d;
+    EXPECT_FALSE(d.open(dir / "run", false, 0, &error));
+    EXPECT_NE(error.find("holds the outputs of an earlier run (control.csv"), std::string::npos) << error;
+    EXPECT_NE(error.find("--replace"), std::string::npos) << error;
+  }
+  EXPECT_TRUE(exists(dir / "run/summary.json"));  // refused: nothing touched
+  {
+    LogDirectory d;
+    ASSERT_TRUE(d.open(dir / "run", true, 0, &error)) << error;
+    EXPECT_FALSE(exists(dir / "run/summary.json"));  // removed before anything new is written
+    EXPECT_FALSE(exists(dir / "run/control.csv"));
+    EXPECT_TRUE(exists(dir / "run/notes.txt"));      // not ours: kept
+    ASSERT_TRUE(d.writeReserved(ReserveSlot::kSummary, "summary.json", "{}\n", &error)) << error;
+  }
+  // Unused reserves and temporaries are gone; the lock file stays.
+  EXPECT_EQ(filesIn(dir / "run"), (std::vector<std::string>{".armd.lock", "notes.txt", "summary.json"}));
+  EXPECT_EQ(readFile(dir / "run/summary.json"), "{}\n");
+}
+
+TEST(LogDirectory, NeverWritesThroughAPlantedSymlink) {
+  TempDir dir;
+  ASSERT_EQ(::mkdir((dir / "run").c_str(), 0755), 0);
+  writeFile(dir / "victim", "precious\n");
+  ASSERT_EQ(::symlink((dir / "victim").c_str(), (dir / "run/control.csv").c_str()), 0);
+  std::string error;
+  LogDirectory d;
+  ASSERT_TRUE(d.open(dir / "run", true, 0, &error)) << error;  // removes the link, not its target
+  EXPECT_EQ(readFile(dir / "victim"), "precious\n");
+  // Planted again after the open: creating the file refuses it (O_EXCL | O_NOFOLLOW).
+  ASSERT_EQ(::symlink((dir / "victim").c_str(), (dir / "run/control.csv").c_str()), 0);
+  EXPECT_LT(d.createFile("control.csv", &error), 0);
+  EXPECT_NE(error.find("control.csv: cannot create: File exists"), std::string::npos) << error;
+  // An atomic write replaces a link by the new file, never writes through it.
+  ASSERT_EQ(::symlink((dir / "victim").c_str(), (dir / "run/summary.json").c_str()), 0);
+  ASSERT_TRUE(d.writeAtomic("summary.json", "{}\n", &error)) << error;
+  EXPECT_EQ(readFile(dir / "victim"), "precious\n");
+  struct stat st;
+  ASSERT_EQ(::lstat((dir / "run/summary.json").c_str(), &st), 0);
+  EXPECT_TRUE(S_ISREG(st.st_mode));
+}
+
+TEST(LogDirectory, ChecksFreeSpaceBeforeTheRun) {
+  TempDir dir;
+  LogDirectory d;
+  std::string error;
+  EXPECT_FALSE(d.open(dir / "run", false, 1ull << 62, &error));
+  EXPECT_NE(error.find("MiB free, the run needs about"), std::string::npos) << error;
+}
+
+TEST(LogDirectory, PathsThatAreNoDirectoryAreRefused) {
+  TempDir dir;
+  writeFile(dir / "file", "x");
+  std::string error;
+  LogDirectory a, b, c;
+  EXPECT_FALSE(a.open(dir / "file", false, 0, &error));
+  EXPECT_NE(error.find(dir / "file: cannot open the log directory: Not a directory"), std::string::npos) << error;
+  EXPECT_FALSE(b.open("/dev/full", false, 0, &error));
+  EXPECT_FALSE(c.open("", false, 0, &error));
+}
+
+TEST(CsvFile, AFailedWriteStopsLoggingAndCountsTheLostRows) {
+  const int fd = ::open("/dev/full", O_WRONLY | O_CLOEXEC);
+  ASSERT_GE(fd, 0);
+  CsvFile csv;
+  csv.open(fd, "full.csv", "t_s,phase");
+  ParamsRecord r{};
+  const int nodes[kJoints] = {1, 1};
+  for (int i = 0; i < 10; ++i) csv.writeParams(r, nodes);
+  EXPECT_FALSE(csv.flush());
+  EXPECT_TRUE(csv.failed());
+  EXPECT_EQ(csv.rows(), 0u);
+  EXPECT_EQ(csv.lostRows(), 10u);
+  EXPECT_EQ(csv.errorText(), "full.csv: write failed: No space left on device");
+}
+
+const std::string kShortTraining =
+    "--config config/sim_train.yaml --set run.max_duration_s=30 --set params.save_on_stop=true";
+
+TEST(CliOutputs, ASecondRunIntoTheSameDirectoryIsRefusedUnlessReplacing) {
+  TempDir dir;
+  const auto first = runArmdBinary(kShortTraining + " --log-dir " + dir / "run");
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  const std::string control = readFile(dir / "run/control.csv");
+  const auto second = runArmdBinary(kShortTraining + " --log-dir " + dir / "run");
+  EXPECT_EQ(second.exit_code, 2) << second.output;
+  EXPECT_NE(second.output.find("holds the outputs of an earlier run"), std::string::npos) << second.output;
+  EXPECT_EQ(readFile(dir / "run/control.csv"), control);  // untouched
+  // A stale summary (as a SIGKILL leaves it, next to a cut CSV) never survives a replace.
+  writeFile(dir / "run/summary.json", "{\"stale\": true}\n");
+  const auto third = runArmdBinary(kShortTraining + " --replace --log-dir " + dir / "run");
+  EXPECT_EQ(third.exit_code, 0) << third.output;
+  EXPECT_EQ(readFile(dir / "run/summary.json").find("stale"), std::string::npos);
+  EXPECT_EQ(test::wholeRows(dir / "run/control.csv", 60), 3000);
+}
+
+TEST(CliOutputs, ALockedDirectoryIsRefusedBeforeMotion) {
+  TempDir dir;
+  ASSERT_EQ(::mkdir((dir / "run").c_str(), 0755), 0);
+  const int fd = ::open((dir / "run/.armd.lock").c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX), 0);  // as another run holds it
+  const auto r = runArmdBinary(kShortTraining + " --log-dir " + dir / "run");
+  ::close(fd);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("another armd run"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("the arm was not moved (exit 2)"), std::string::npos) << r.output;
+  EXPECT_FALSE(exists(dir / "run/control.csv"));
+}
+
+TEST(CliOutputs, BadLogDirectoriesExitTwoWithTheirName) {
+  TempDir dir;
+  writeFile(dir / "file", "x");
+  for (const std::string& bad : {dir / "file", std::string("/dev/full")}) {
+    const auto r = runArmdBinary(kShortTraining + " --log-dir " + bad);
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find(bad), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
+  }
+  const auto empty = runArmdBinary(kShortTraining + " --log-dir ''");
+  EXPECT_EQ(empty.exit_code, 2) << empty.output;
+  const auto empty_key = runArmdBinary(kShortTraining + " --set \"run.log_dir=''\" --check");
+  EXPECT_EQ(empty_key.exit_code, 2) << empty_key.output;
+  EXPECT_NE(empty_key.output.find("run.log_dir: must not be empty"), std::string::npos) << empty_key.output;
+  if (geteuid() == 0) {  // an unprivileged user and a directory it cannot write
+    ASSERT_EQ(::mkdir((dir / "ro").c_str(), 0755), 0);
+    std::system(("chmod 755 " + dir.path()).c_str());
+    const pid_t child = fork();
+    if (child == 0) {
+      if (setgid(65534) != 0 || setuid(65534) != 0) _exit(10);
+      const auto r = runArmdBinary(kShortTraining + " --log-dir " + dir / "ro");
+      _exit(r.exit_code == 2 && r.output.find("cannot write into the log directory") != std::string::npos ? 0 : 11);
+    }
+    EXPECT_EQ(test::exitCodeOf(child), 0);
+  }
+}
+
+// Default policy: keep controlling, stop logging, count the lost rows, write the learned
+// parameters and summary from the reserve, exit 5. A file-size limit makes the CSV write
+// fail mid-run as a full disk does.
+TEST(CliOutputs, AWriteFailureMidRunKeepsControlAndTheLearnedParameters) {
+  TempDir dir;
+  const pid_t pid = test::startArmd(kShortTraining + " --set run.max_duration_s=60 --log-dir " + dir / "run",
+                                    dir / "out.txt", "ulimit -f 1024;");
+  EXPECT_EQ(test::exitCodeOf(pid), 5) << readFile(dir / "out.txt");
+  const std::string out = readFile(dir / "out.txt");
+  EXPECT_NE(out.find("control.csv: write failed: File too large; control.csv stops here, control goes on"),
+            std::string::npos)
+      << out;
+  const YAML::Node s = YAML::LoadFile(dir / "run/summary.json");
+  EXPECT_EQ(s["exit_code"].as<int>(), 5);
+  EXPECT_EQ(s["exit_reason"].as<std::string>(), "completed");  // the run itself ended normally
+  EXPECT_NEAR(s["sim_time_s"].as<double>(), 60.0, 0.01);
+  const int rows = test::wholeRows(dir / "run/control.csv", 60);
+  EXPECT_EQ(rows, s["log"]["rows"].as<int>());
+  EXPECT_GT(rows, 500);
+  EXPECT_EQ(rows + s["log"]["rows_lost_to_write_errors"].as<int>(), 6000);  // 60 s at 100 Hz, none vanished
+  EXPECT_NO_THROW(loadLearnedParams(dir / "run/learned_params.yaml"));
+}
+
+TEST(CliOutputs, SaveParamsIsNeverOkWithoutBeingWritten) {
+  TempDir dir;
+  const std::string sock = dir / "s.sock";
+  const pid_t pid = test::startArmd("--config config/sim_realtime.yaml --log-dir " + dir / "run" +
+                                        " --set realtime.socket=" + sock +
+                                        " --set trajectory.phases.2.duration_s=0 --set realtime.hard_limit_us=10000000"
+                                        " --set realtime.max_consecutive_misses=1000000",
+                                    dir / "out.txt");
+  std::string reply, error;
+  for (int i = 0; i < 200 && !(sendCommand(sock, "status", &reply, &error, 1000) && reply.find("cycles") != std::string::npos); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_NE(reply.find("cycles"), std::string::npos) << readFile(dir / "out.txt");
+  int ok = 0, busy = 0;
+  for (int i = 0; i < 200; ++i) {
+    ASSERT_TRUE(sendCommand(sock, "save-params", &reply, &error, 2000)) << error;
+    if (reply == "ok save-params") ++ok;
+    else if (reply.find("error: busy") == 0) ++busy;
+    else ADD_FAILURE() << reply;
+  }
+  // Busy is temporary: spaced requests are each accepted once the previous one is written.
+  for (int i = 0; i < 5; ++i) {
+    bool accepted = false;
+    for (int attempt = 0; attempt < 60 && !accepted; ++attempt) {
+      ASSERT_TRUE(sendCommand(sock, "save-params", &reply, &error, 2000)) << error;
+      accepted = reply == "ok save-params";
+      if (!accepted) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    EXPECT_TRUE(accepted) << reply;
+    ok += accepted ? 1 : 0;
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the logger writes the last one
+  ASSERT_TRUE(sendCommand(sock, "stop", &reply, &error, 2000)) << error;
+  EXPECT_EQ(test::exitCodeOf(pid), 0) << readFile(dir / "out.txt");
+  const std::string out = readFile(dir / "out.txt");
+  int written = 0;
+  for (std::size_t p = 0; (p = out.find("save-params: learned parameters at t =", p)) != std::string::npos; ++p) ++written;
+  EXPECT_EQ(ok + busy, 205);
+  EXPECT_GE(ok, 6);
+  EXPECT_EQ(written, ok) << "every ok is one file written (" << busy << " busy)";
+  std::printf("200 x save-params: %d ok, %d busy, %d written\n", ok, busy, written);
+}
+
+}  // namespace
+}  // namespace armd
