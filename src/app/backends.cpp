@@ -1,7 +1,12 @@
 #include "backends.hpp"
 
+#include <cstdio>
+
 #include "sim/sim_backend.hpp"
 #include "sim/sim_config.hpp"
+#ifdef ARMD_HAVE_MUJOCO
+#include "mujoco/mujoco_config.hpp"
+#endif
 #ifdef ARMD_HAVE_COMEDI
 #include "comedi/comedi_backend.hpp"
 #include "comedi/comedi_settings.hpp"
@@ -35,6 +40,62 @@ class SimulatedArm final : public Backend {
   PlantTruth truth_;
 };
 
+#ifdef ARMD_HAVE_MUJOCO
+// hal.backend mujoco: the arm of mujoco.model, stepped by MuJoCo; its truth from the model.
+class MujocoArm final : public Backend {
+ public:
+  MujocoArm(const mujoco::MujocoPlant& plant, const ControllerSettings& controller)
+      : settings_(plant.settings), layout_(plant.layout), jr3_load_kg_(plant.jr3_load_kg) {
+    const mujoco::ArmLayout& arm = plant.layout;
+    truth_.a_true = arm.parameters.a;
+    for (int i = 0; i < kJoints; ++i) {
+      // MuJoCo's frictionloss is a (regularised) Coulomb step: fc sign(v) + b v, scored
+      // outside the band where the RBF lattice smears the step, |v| < 3/h (docs/mujoco.md).
+      sim::FrictionModel& f = truth_.friction[i];
+      f.kind = sim::FrictionModel::Kind::kStribeck;
+      f.coulomb_nm = f.static_nm = arm.frictionloss_nm[i];
+      f.viscous_nm_s_rad = arm.damping_nm_s_rad[i];
+      f.smoothing_velocity_rad_s = 1e-4;
+      truth_.dry_friction_band_rad_s[i] = arm.frictionloss_nm[i] > 0.0 ? kDryFrictionBandNodes / controller.rbf[i].h : 0.0;
+      truth_.torque_constant_ratio[i] = settings_.sensors.true_km_nm_per_a[i] / settings_.sensors.drive[i].km_nm_per_a;
+    }
+    for (const sim::Push& p : settings_.pushes) truth_.pushes.push_back({p.start_s, p.rise_s, p.hold_s});
+    truth_.wall.enabled = settings_.wall.enabled;
+    truth_.wall.point_m = settings_.wall.point_m;
+    truth_.wall.normal = settings_.wall.normal;
+  }
+  const char* name() const override { return "mujoco"; }
+  bool describe(std::vector<std::string>* lines) const override {
+    const Vec9& a = truth_.a_true;
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "mujoco model %s: L1 %.4f m, L2 %.4f m, JR3 load %.4f kg; a_true [%.4f %.4f %.4f %.4f %.4f %.4f %.4f "
+                  "%.4f %.4f]; damping [%.3f %.3f] N m s/rad, frictionloss [%.3f %.3f] N m; RK4, %d substep(s)",
+                  settings_.model_path.c_str(), layout_.links.l1_m, layout_.links.l2_m, jr3_load_kg_, a[0], a[1], a[2],
+                  a[3], a[4], a[5], a[6], a[7], a[8], layout_.damping_nm_s_rad[0], layout_.damping_nm_s_rad[1],
+                  layout_.frictionloss_nm[0], layout_.frictionloss_nm[1], settings_.substeps);
+    lines->push_back(buf);
+    return true;
+  }
+  std::unique_ptr<Hal> open(std::string* error) const override {
+    try {
+      return std::make_unique<mujoco::MujocoBackend>(settings_);
+    } catch (const ConfigError& e) {
+      *error = e.what();
+      return nullptr;
+    }
+  }
+  const PlantTruth* truth() const override { return &truth_; }
+
+ private:
+  static constexpr double kDryFrictionBandNodes = 3.0;
+  mujoco::MujocoSettings settings_;
+  mujoco::ArmLayout layout_;
+  double jr3_load_kg_;
+  PlantTruth truth_;
+};
+#endif
+
 #ifdef ARMD_HAVE_COMEDI
 class ComediRig final : public Backend {
  public:
@@ -65,6 +126,16 @@ std::unique_ptr<Backend> readBackend(LoadedConfig* loaded) {
   Config& cfg = loaded->config;
   // The sim section is read on every backend: a rig config may not carry one (the
   // reader says so), and the simulated clock setting comes from it.
+  if (cfg.backend == "mujoco") {
+#ifdef ARMD_HAVE_MUJOCO
+    mujoco::MujocoPlant plant = mujoco::readMujocoSettings(mujocoSection(*loaded), simSection(*loaded), cfg);
+    cfg.realtime_clock = plant.settings.sensors.realtime_clock;
+    return std::make_unique<MujocoArm>(plant, cfg.controller);
+#else
+    throw ConfigError(cfg.source_file + ": hal.backend: this armd was built without the mujoco backend "
+                      "(libmujoco-dev not found, or -DARMD_WITH_MUJOCO=OFF)");
+#endif
+  }
   const sim::SimSettings sim_settings = sim::readSimSettings(simSection(*loaded), cfg);
   cfg.realtime_clock = sim_settings.realtime_clock;
   if (cfg.backend == "sim") {

@@ -25,7 +25,8 @@ namespace armd {
 // The files a run writes into its log directory.
 inline constexpr const char* kOutputNames[] = {"control.csv",         "params.csv",
                                                "summary.json",        "effective_config.yaml",
-                                               "learned_params.yaml", "learned_params_at_fault.yaml"};
+                                               "learned_params.yaml", "learned_params_at_fault.yaml",
+                                               "fault_ring.csv"};  // the flight recorder (issue 10)
 
 enum class ReserveSlot { kLearnedParams, kSummary };
 
