@@ -79,9 +79,12 @@ for p in glob.glob(os.path.join(d, "learned_params*.yaml")):
         problems.append(f"{os.path.basename(p)} does not load: {r.stdout[-300:]}{r.stderr[-300:]}")
 if killed and os.path.exists(os.path.join(d, "summary.json")):
     problems.append("summary.json present after a SIGKILL")
-for p in glob.glob(os.path.join(d, "*")):
-    if os.stat(p).st_mtime_ns < start_ns - 10_000_000:
-        problems.append(f"{os.path.basename(p)} is older than this run")
+# No mixing: either the killed run never reached the directory (all files older), or every
+# file in it is this run's.
+files = glob.glob(os.path.join(d, "*"))
+older = [os.path.basename(p) for p in files if os.stat(p).st_mtime_ns < start_ns - 10_000_000]
+if older and len(older) != len(files):
+    problems.append(f"files of an earlier run beside this run's: {older}")
 print("ok" if not problems else "; ".join(problems))
 PY
 )

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 #include "armd/runtime/input_file.hpp"
@@ -136,8 +137,10 @@ std::vector<ForceSample> parseForceCsv(const std::string& text, const std::strin
     }
     for (int k = 1; k < 4; ++k) {
       if (!(std::abs(v[k]) <= kMaxExternalForceN)) {
-        throw ConfigError(at + "force " + std::to_string(v[k]) + " N is beyond the simulated hand's range of +-" +
-                          std::to_string(static_cast<int>(kMaxExternalForceN)) + " N");
+        char msg[96];
+        std::snprintf(msg, sizeof msg, "force %.6g N is beyond the simulated hand's range of +-%.0f N", v[k],
+                      kMaxExternalForceN);
+        throw ConfigError(at + msg);
       }
     }
     out.push_back({v[0], Vec3(v[1], v[2], v[3])});

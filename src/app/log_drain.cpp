@@ -54,6 +54,10 @@ void LogDrain::drainOnce() {
     if (compliance_.size() < kMaxComplianceRecords) compliance_.push_back(crec);
     else ++compliance_dropped_;
   }
+  // Whole rows to the kernel at every drain: a SIGKILL then loses only what was not drained
+  // yet, never a cut row in the middle of the file.
+  control_csv_.flush();
+  params_csv_.flush();
   reportFailures();
 }
 

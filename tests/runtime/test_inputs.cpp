@@ -124,7 +124,7 @@ TEST(Inputs, ForceCsvRejectsHugeForcesLongLinesAndNegativeTimes) {
     return std::string();
   };
   EXPECT_EQ(csvError("t,fx,fy,fz\n0,0,0,0\n1,10000,-10000,0\n"), "");
-  EXPECT_NE(csvError("0,0,0,0\n612,1e308,0,0\n").find("f.csv:2: force 1"), std::string::npos);
+  EXPECT_NE(csvError("0,0,0,0\n612,1e308,0,0\n").find("f.csv:2: force 1e+308 N is beyond the simulated hand's range of +-10000 N"), std::string::npos);
   EXPECT_NE(csvError("0,0,0,0\n1,0,0,10000.5\n").find("beyond the simulated hand's range"), std::string::npos);
   EXPECT_NE(csvError("-1,0,0,0\n").find("f.csv:1: time -1"), std::string::npos);
   EXPECT_NE(csvError("0,0,0,0\n" + std::string(300, '1') + "\n").find("f.csv:2: line longer than 256"), std::string::npos);
