@@ -25,6 +25,7 @@ add_executable(armd_runtime_tests
   runtime/test_sim_backend.cpp
   runtime/test_control_cycle.cpp
   runtime/test_cli.cpp
+  runtime/test_training_scoring.cpp
   runtime/test_command_server.cpp
   runtime/test_inputs.cpp
   runtime/test_outputs.cpp
