@@ -29,6 +29,7 @@ add_executable(armd_runtime_tests
   runtime/test_training_scoring.cpp
   runtime/test_command_server.cpp
   runtime/test_inputs.cpp
+  runtime/test_outputs.cpp
 )
 target_link_libraries(armd_runtime_tests PRIVATE armd_app GTest::gtest GTest::gtest_main)
 target_compile_definitions(armd_runtime_tests PRIVATE
@@ -80,3 +81,7 @@ if(TARGET armd_mujoco)
   target_sources(armd_alloc_tests PRIVATE mujoco/test_mujoco_no_allocation.cpp)
   target_include_directories(armd_alloc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/runtime)
 endif()
+
+# Fuzz targets (issue 11): libFuzzer binaries with -DARMD_FUZZ=ON (clang), and in every
+# build a replay of their seed corpus and kept crashes as regression tests.
+add_subdirectory(fuzz)

@@ -45,6 +45,7 @@ void installSignalHandlers() {
   g_signal = 0;
   for (int sig : kStopSignals) std::signal(sig, onStopSignal);
   std::signal(SIGPIPE, SIG_IGN);
+  std::signal(SIGXFSZ, SIG_IGN);  // a file-size limit makes write() fail (EFBIG): the output policy handles it
   useAlternateSignalStack(g_main_signal_stack, sizeof g_main_signal_stack);
   struct sigaction fatal{};
   fatal.sa_handler = onFatalSignal;

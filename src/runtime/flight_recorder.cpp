@@ -32,7 +32,7 @@ void appendInteger(std::string* out, T v) {
 
 }  // namespace
 
-std::string writeFlightRecorderCsv(const std::string& path, const FlightRecorder& recorder) {
+std::string flightRecorderCsv(const FlightRecorder& recorder) {
   std::string csv =
       "cycle,t_s,sample_time1_s,sample_time2_s,dt1_s,dt2_s,counter1_raw,counter2_raw,monitor1_v,monitor2_v,"
       "q1_rad,q2_rad,dq1_rad_s,dq2_rad_s,q_d1_rad,q_d2_rad,dq_d1_rad_s,dq_d2_rad_s,e1_rad,e2_rad,"
@@ -78,8 +78,12 @@ std::string writeFlightRecorderCsv(const std::string& path, const FlightRecorder
     appendInteger(&csv, r.fault_flags);
     csv += '\n';
   }
+  return csv;
+}
+
+std::string writeFlightRecorderCsv(const std::string& path, const FlightRecorder& recorder) {
   try {
-    writeFileAtomic(path, csv);
+    writeFileAtomic(path, flightRecorderCsv(recorder));
   } catch (const std::exception& e) {
     return e.what();
   }

@@ -72,7 +72,9 @@ class FlightRecorder {
   std::uint64_t total_ = 0;
 };
 
-// Writes the ring, oldest first, as CSV with a units header. Returns "" or the error.
+// fault_ring.csv's text: a units header and one row per recorded cycle, oldest first.
+std::string flightRecorderCsv(const FlightRecorder& recorder);
+// The same written atomically to `path`. Returns "" or the error.
 std::string writeFlightRecorderCsv(const std::string& path, const FlightRecorder& recorder);
 
 }  // namespace armd
