@@ -414,7 +414,21 @@ void loadConfig(const std::string& path, const std::vector<std::string>& overrid
   readRun(top.section("run"), &cfg.run);
   readArm(top.section("arm"), &cfg.arm);
   readState(top.section("state_estimation"), &cfg.state);
-  readController(top.section("controller"), &cfg.controller, &cfg.initial_a_hat);
+  const YamlSection controller = top.section("controller");
+  readController(controller, &cfg.controller, &cfg.initial_a_hat);
+  // The starting model must not ask for more than the drives give at any pose: its gravity
+  // torque is at most |a8| + |a9| on joint 1 and |a9| on joint 2.
+  const double start_gravity_nm[kJoints] = {std::abs(cfg.initial_a_hat[7]) + std::abs(cfg.initial_a_hat[8]),
+                                            std::abs(cfg.initial_a_hat[8])};
+  for (int j = 0; j < kJoints; ++j) {
+    const DriveConstants& d = cfg.arm.drive[j];
+    const double max_torque_nm = d.output_limit_v * d.km_nm_per_a * d.gear * d.command_a_per_v;
+    if (start_gravity_nm[j] > max_torque_nm) {
+      controller.fail("initial_a_hat", "joint " + std::to_string(j + 1) + ": its gravity terms ask for up to " +
+                                           std::to_string(start_gravity_nm[j]) + " N m, beyond the " +
+                                           std::to_string(max_torque_nm) + " N m the drive gives at arm.output_limit_v");
+    }
+  }
   cfg.controller.dof = cfg.run.dof;
   readTrajectory(top.section("trajectory"), &cfg);
   readExcitation(top.section("excitation"), &cfg.excitation);

@@ -119,6 +119,23 @@ TEST(Config, DefaultsAreFilledAndRecorded) {
   EXPECT_EQ(loaded.source.effective["run"]["rate_hz"].as<double>(), 3000.0);
 }
 
+// A starting model whose gravity terms the drives cannot deliver would saturate the
+// outputs at the first cycle: refused at load. The limit on joint 1 is
+// 5 V x 0.0855 N m/A x 161 x 0.5 A/V = 34.41 N m (|a8| + |a9|), on joint 2 34.2 N m (|a9|).
+TEST(Config, InitialModelBeyondTheDrivesIsRejected) {
+  TempDir dir;
+  const std::string text = test::readFile(sourcePath("config/sim_train.yaml"));
+  const std::string far = loadError(dir, text, {"controller.initial_a_hat=[0, 0, 0, 0, 0, 0, 0, -1000, 1000]"});
+  EXPECT_NE(far.find("controller.initial_a_hat"), std::string::npos) << far;
+  EXPECT_NE(far.find("joint 1: its gravity terms ask for up to 2000"), std::string::npos) << far;
+  // Just beyond joint 2's limit through a9 alone, and just inside it.
+  EXPECT_NE(loadError(dir, text, {"controller.initial_a_hat=[0, 0, 0, 0, 0, 0, 0, 0, 34.5]"})
+                .find("beyond the 34.4"), std::string::npos);
+  EXPECT_EQ(loadError(dir, text, {"controller.initial_a_hat=[1.166, 0.012, 1.144, -0.004, 0.002, -0.005, -0.006, "
+                                  "-3.574, 0.202]"}),
+            "");
+}
+
 TEST(Config, TargetsBeyondTheSoftLimitsAreRejected) {
   TempDir dir;
   const std::string err = loadError(
