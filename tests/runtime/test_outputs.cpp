@@ -182,14 +182,23 @@ TEST(CliOutputs, BadLogDirectoriesExitTwoWithTheirName) {
   EXPECT_NE(empty_key.output.find("run.log_dir: must not be empty"), std::string::npos) << empty_key.output;
   if (geteuid() == 0) {  // an unprivileged user and a directory it cannot write
     ASSERT_EQ(::mkdir((dir / "ro").c_str(), 0755), 0);
-    std::system(("chmod 755 " + dir.path()).c_str());
+    // The binary and its config are copied where uid 65534 can reach them: the checkout may
+    // sit where it cannot (CI clones inside a 0700 directory).
+    ASSERT_EQ(std::system(("chmod 755 '" + dir.path() + "' && mkdir -m 777 '" + dir / "w" + "' && cp '" + std::string(ARMD_BINARY) + "' '" +
+                           test::sourcePath("config/sim_train.yaml") + "' '" + dir.path() + "'")
+                              .c_str()),
+              0);
     const pid_t child = fork();
     if (child == 0) {
       if (setgid(65534) != 0 || setuid(65534) != 0) _exit(10);
-      const auto r = runArmdBinary(kShortTraining + " --log-dir " + dir / "ro");
-      _exit(r.exit_code == 2 && r.output.find("cannot write into the log directory") != std::string::npos ? 0 : 11);
+      const std::string cmd = "cd '" + dir.path() + "' && ./armd --config sim_train.yaml --set run.max_duration_s=30 "
+                              "--log-dir '" + dir / "ro" + "' > w/out.txt 2>&1";
+      const int status = std::system(cmd.c_str());
+      const bool refused = WIFEXITED(status) && WEXITSTATUS(status) == 2;
+      _exit(refused && readFile(dir / "w/out.txt").find("cannot write into the log directory") != std::string::npos ? 0
+                                                                                                              : 11);
     }
-    EXPECT_EQ(test::exitCodeOf(child), 0);
+    EXPECT_EQ(test::exitCodeOf(child), 0) << readFile(dir / "w/out.txt");
   }
 }
 
