@@ -11,7 +11,7 @@ cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DARMD_SANITIZE=addre
   -DARMD_BUILD_BENCH=OFF "${launcher[@]}" > /dev/null
 targets=(armd armd_core_tests armd_runtime_tests fuzz_config_replay fuzz_learned_params_replay
          fuzz_force_csv_replay fuzz_command_line_replay)
-cmake --build build-asan --target help | grep -q "armd_comedi_tests$" && targets+=(armd_comedi_tests armd_comedi_reallib_tests)
+[ -f build-asan/tests/comedi/CTestTestfile.cmake ] && targets+=(armd_comedi_tests armd_comedi_reallib_tests)
 cmake --build build-asan -j "$(nproc)" --target "${targets[@]}"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure -j "$(nproc)" \

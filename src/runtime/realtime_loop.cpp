@@ -187,6 +187,13 @@ void* RealtimeLoop::threadMain(void* self) {
 }
 
 void RealtimeLoop::run() noexcept {
+  // The thread's previous alternate stack comes back when the loop ends: whoever set it (a
+  // sanitizer's runtime does, per thread) frees it at thread exit, and must find its own.
+  struct RestoreSignalStack {
+    stack_t previous{};
+    RestoreSignalStack() { sigaltstack(nullptr, &previous); }
+    ~RestoreSignalStack() { sigaltstack(&previous, nullptr); }
+  } restore_signal_stack;
   useAlternateSignalStack(signal_stack_.data(), signal_stack_.size());  // the fatal handler's (signals.hpp)
   prefaultStack(settings_.stack_prefault_kib);
   const long period_ns = static_cast<long>(std::llround(period_ns_));
