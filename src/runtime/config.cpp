@@ -521,6 +521,14 @@ YamlSection halSubsection(LoadedConfig& loaded, const char* key, YAML::Node node
 }
 }  // namespace
 
+DeadlineLimits deadlineLimits(const RealtimeSettings& realtime) {
+  DeadlineLimits limits;
+  limits.tolerance_s = realtime.deadline_tolerance_us * 1e-6;
+  limits.hard_limit_s = realtime.hard_limit_us * 1e-6;
+  limits.max_consecutive_misses = static_cast<std::uint64_t>(realtime.max_consecutive_misses);
+  return limits;
+}
+
 YamlSection comediSection(LoadedConfig& loaded) { return halSubsection(loaded, "comedi", loaded.comedi_node); }
 YamlSection jr3Section(LoadedConfig& loaded) { return halSubsection(loaded, "jr3", loaded.jr3_node); }
 

@@ -72,11 +72,7 @@ bool ControlCycle::configure(std::string* error) {
     *error = "compliance: admittance settings rejected";
     return false;
   }
-  DeadlineLimits limits;
-  limits.tolerance_s = config_.realtime.deadline_tolerance_us * 1e-6;
-  limits.hard_limit_s = config_.realtime.hard_limit_us * 1e-6;
-  limits.max_consecutive_misses = static_cast<std::uint64_t>(config_.realtime.max_consecutive_misses);
-  sample_deadlines_.configure(limits);
+  sample_deadlines_.configure(deadlineLimits(config_.realtime));
   recorder_.configure(static_cast<std::size_t>(std::ceil(kFlightRecorderS * rate)));
   return true;
 }
@@ -138,8 +134,8 @@ CycleStatus ControlCycle::readJoints(const RawInputs& in, Vec2* q, Vec2* dt) noe
   // an overrun, in virtual time as on the rig): under the deadline policy, and never
   // integrated as one long step -- a stop zeroes the outputs before anything uses it.
   const double period_s = 1.0 / config_.run.rate_hz;
-  const double lateness_s = dt->maxCoeff() - period_s;
   const double max_dt_s = dt->maxCoeff();
+  const double lateness_s = max_dt_s - period_s;
   const std::uint64_t skipped =  // sample instants with no sample between the two
       max_dt_s > 1.5 * period_s ? static_cast<std::uint64_t>(std::llround(max_dt_s / period_s)) - 1 : 0;
   const DeadlineVerdict verdict = sample_deadlines_.check(lateness_s, skipped);
@@ -185,18 +181,7 @@ CycleStatus ControlCycle::readJoints(const RawInputs& in, Vec2* q, Vec2* dt) noe
 }
 
 CycleStatus ControlCycle::step() noexcept {
-  FlightRecord& rec = recorder_.beginCycle();
-  rec = FlightRecord{};
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  rec.cycle = steps_++;
-  rec.t_s = rec.wakeup_latency_us = rec.compute_us = nan;
-  for (int i = 0; i < kJoints; ++i) {
-    rec.sample_time_s[i] = rec.dt_s[i] = rec.monitor_v[i] = rec.q[i] = rec.dq[i] = rec.q_d[i] = rec.dq_d[i] = nan;
-    rec.e[i] = rec.tau_cmd_nm[i] = rec.command_v[i] = rec.tau_measured_nm[i] = nan;
-  }
-  for (int k = 0; k < 3; ++k) rec.f_main_n[k] = rec.f_shadow_n[k] = nan;
-  rec.phase = -1;
-  flight_ = &rec;
+  flight_ = &recorder_.beginCycle(steps_++);
   const CycleStatus status = stepOnce();
   flight_ = nullptr;
   return status;

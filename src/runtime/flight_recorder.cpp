@@ -1,6 +1,7 @@
 #include "armd/runtime/flight_recorder.hpp"
 
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <string>
 
@@ -9,7 +10,17 @@
 namespace armd {
 
 void FlightRecorder::configure(std::size_t capacity) {
-  ring_.assign(capacity < 1 ? 1 : capacity, FlightRecord{});
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  blank_ = FlightRecord{};
+  blank_.t_s = blank_.wakeup_latency_us = blank_.compute_us = nan;
+  for (int i = 0; i < kJoints; ++i) {
+    blank_.sample_time_s[i] = blank_.dt_s[i] = blank_.monitor_v[i] = blank_.q[i] = blank_.dq[i] = nan;
+    blank_.q_d[i] = blank_.dq_d[i] = blank_.e[i] = blank_.tau_cmd_nm[i] = blank_.command_v[i] = nan;
+    blank_.tau_measured_nm[i] = nan;
+  }
+  for (int k = 0; k < 3; ++k) blank_.f_main_n[k] = blank_.f_shadow_n[k] = nan;
+  blank_.phase = -1;
+  ring_.assign(capacity < 1 ? 1 : capacity, blank_);
   clear();
 }
 

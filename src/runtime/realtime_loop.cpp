@@ -201,11 +201,7 @@ void RealtimeLoop::run() noexcept {
   const std::uint64_t warmup_cycles = 1000;
   const std::uint64_t status_every =
       std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(0.1e9 / period_ns_)));  // 10 Hz
-  DeadlineLimits limits;
-  limits.tolerance_s = settings_.deadline_tolerance_us * 1e-6;
-  limits.hard_limit_s = settings_.hard_limit_us * 1e-6;
-  limits.max_consecutive_misses = static_cast<std::uint64_t>(settings_.max_consecutive_misses);
-  deadlines_.configure(limits);
+  deadlines_.configure(deadlineLimits(settings_));
   long faults_at_warmup = -1;
   timespec next;
   clock_gettime(CLOCK_MONOTONIC, &next);
@@ -229,7 +225,8 @@ void RealtimeLoop::run() noexcept {
     const double compute_us = diffNs(done, woke) / 1000.0;
     // End to end: the worst of the wake-up, the output against release + period, and the
     // interval since the previous output beyond one period.
-    const double output_late_us = diffNs(done, next) / 1000.0 - period_us;
+    const double since_release_ns = diffNs(done, next);
+    const double output_late_us = since_release_ns / 1000.0 - period_us;
     const double gap_late_us = have_previous ? diffNs(done, previous_done) / 1000.0 - period_us : 0.0;
     const double lateness_us = std::max(latency_us, std::max(output_late_us, gap_late_us));
     previous_done = done;
@@ -237,7 +234,6 @@ void RealtimeLoop::run() noexcept {
     // After an overrun, re-phase instead of running missed cycles back to back; the
     // releases jumped over are missed deadlines.
     std::uint64_t skipped = 0;
-    const double since_release_ns = diffNs(done, next);
     if (since_release_ns > period_ns_) {
       skipped = static_cast<std::uint64_t>(since_release_ns / period_ns_);
       next = done;

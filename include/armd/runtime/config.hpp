@@ -13,6 +13,7 @@
 #include "armd/core/joint_state_estimator.hpp"
 #include "armd/core/kinematics.hpp"
 #include "armd/core/trajectory.hpp"
+#include "armd/runtime/deadline_policy.hpp"
 #include "armd/runtime/yaml_reader.hpp"
 
 namespace armd {
@@ -145,6 +146,9 @@ YamlSection simSection(LoadedConfig& loaded);
 YamlSection comediSection(LoadedConfig& loaded);  // "hal.comedi"
 YamlSection mujocoSection(LoadedConfig& loaded);  // "mujoco"
 YamlSection jr3Section(LoadedConfig& loaded);     // "hal.jr3"
+
+// The deadline policy's limits from the realtime section (both clocks use them).
+DeadlineLimits deadlineLimits(const RealtimeSettings& realtime);
 
 std::string dofName(DofMode mode);
 std::string referenceName(ForceReference reference);

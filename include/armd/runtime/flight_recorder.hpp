@@ -48,9 +48,12 @@ class FlightRecorder {
     next_ = 0;
     total_ = 0;
   }
-  // Real-time: a slot for this cycle, overwriting the oldest; filled in place.
-  FlightRecord& beginCycle() noexcept {
+  // Real-time: the slot for cycle `cycle`, overwriting the oldest, blank (NaN values,
+  // phase -1, no flags) until the cycle fills it in place.
+  FlightRecord& beginCycle(std::uint64_t cycle) noexcept {
     FlightRecord& r = ring_[next_];
+    r = blank_;
+    r.cycle = cycle;
     next_ = next_ + 1 == ring_.size() ? 0 : next_ + 1;
     ++total_;
     return r;
@@ -68,6 +71,7 @@ class FlightRecorder {
 
  private:
   std::vector<FlightRecord> ring_;
+  FlightRecord blank_{};
   std::size_t next_ = 0;
   std::uint64_t total_ = 0;
 };
