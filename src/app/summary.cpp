@@ -22,23 +22,6 @@ using Json = nlohmann::ordered_json;  // keys in insertion order; NaN and Inf be
 std::vector<double> toVector(const Vec9& v) { return std::vector<double>(v.data(), v.data() + kParams); }
 std::vector<double> axes(const double v[3]) { return {v[0], v[1], v[2]}; }
 
-// Max |learned - true| over [lo, hi] as a percentage of max |true| there, leaving out
-// |v| < band (a plant with a dry-friction step there).
-double frictionErrorPctOfPeak(const AdaptiveController& c, int joint, const sim::FrictionModel& truth, double lo,
-                              double hi, double band) {
-  if (!(hi > lo)) return std::nan("");
-  double peak = 0.0, worst = 0.0;
-  const int n = 2000;
-  for (int k = 0; k <= n; ++k) {
-    const double v = lo + (hi - lo) * k / n;
-    if (std::abs(v) < band) continue;
-    const double f = truth.velocityTorque(v);
-    peak = std::max(peak, std::abs(f));
-    worst = std::max(worst, std::abs(c.learnedFriction(joint, v) - f));
-  }
-  return peak > 0.0 ? 100.0 * worst / peak : std::nan("");
-}
-
 // The figures both the summary and the log report.
 struct ModelScores {
   Vec9 a_reference = Vec9::Zero();  // a_true in simulation, the model on the rig
@@ -73,9 +56,13 @@ ModelScores modelScores(const RunSummaryInputs& in) {
     const double hi = trained ? st.train_dq_d_max[i] : std::nan("");
     s.velocity_lo.push_back(lo);
     s.velocity_hi.push_back(hi);
+    // In N m, leaving out |v| < the plant's dry-friction band (a step no network follows).
+    const auto truth_nm = [&](double v) { return in.truth->friction[i].velocityTorque(v); };
     s.friction_error_pct.push_back(
-        in.truth ? frictionErrorPctOfPeak(in.cycle.controller(), i, in.truth->friction[i], lo, hi,
-                                         in.truth->dry_friction_band_rad_s[i]) : std::nan(""));
+        in.truth ? frictionErrorOutsideBand(in.cycle.controller(), i, truth_nm, lo, hi,
+                                            in.truth->dry_friction_band_rad_s[i])
+                       .error_pct_of_peak
+                 : std::nan(""));
   }
   const AdaptiveController& c = in.cycle.controller();
   s.stiction_band_rad_s = in.cfg.controller.hinge.band_high_rad_s;
