@@ -86,7 +86,12 @@ estimator:                          # SPEC 6 (docs/config.md)
   main: residual                    # the thesis's estimator feeds the controller ...
   shadow: momentum                  # ... the momentum observer runs beside it
   filter: {order: 5, passband_ripple_db: 0.01, stopband_attenuation_db: 40, cutoff_hz: 20}
-  momentum: {gain_per_s: [150, 150], velocity_cutoff_hz: 100, filter_torque: true}   # 1/K_O = 6.7 ms
+  momentum: {gain_per_s: [150, 150], velocity_cutoff_hz: 100, filter_torque: true, reversal_ramp_rad_s: 0.002}   # 1/K_O = 6.7 ms
+  # reversal_ramp_rad_s: the learned Coulomb step ramps over |dq_f| < 0.002 rad/s (the hinge band) in the
+  # observer instead of stepping there. Measured (docs/config.md, section 5): stationary RMS 0.34 / 0.60 /
+  # 0.46 -> 0.30 / 0.52 / 0.40 N, delay 29.6 -> 19.0 ms; dynamic RMS 1.39 / 1.85 / 1.93 -> 1.10 / 1.17 /
+  # 1.28 N, max 18 / 25 / 29 -> 6.2 / 7.5 / 9.1 N. 0.001 (the plant's smoothing velocity, which the
+  # controller cannot learn) gives a stationary delay of 8.6 ms.
   threshold: {enabled: false, velocity_band_rad_s: [0.01, 0.02], torque_nm: [2.0, 1.0]}
   low_velocity_average: {enabled: false, velocity_rad_s: 0.01, window_s: 1.0}
   force_deadband_n: 0

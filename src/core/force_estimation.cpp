@@ -85,6 +85,20 @@ void MomentumObserver::reset(const LearnedModel& model, const Vec2& q, const Vec
   started_ = true;
 }
 
+Vec2 MomentumObserver::friction(const LearnedModel& model, const Vec2& v) const noexcept {
+  const double w = settings_.reversal_ramp_rad_s;
+  if (!(w > 0.0) || model.controller == nullptr) return frictionOf(model, v);
+  // The step's value is taken where it acts (at least band_low), then scaled by |v| / w.
+  const double probe = std::max(w, model.controller->settings().hinge.band_low_rad_s);
+  Vec2 f;
+  for (int i = 0; i < kJoints; ++i) {
+    const double speed = std::abs(v[i]);
+    const double step = model.controller->hinge(i).evaluate(std::copysign(std::max(speed, probe), v[i]));
+    f[i] = model.controller->rbf(i).evaluate(v[i]) + step * std::min(1.0, speed / w);
+  }
+  return f;
+}
+
 Vec2 MomentumObserver::update(const LearnedModel& model, const Vec2& q, const Vec2& dq, const Vec2& tau_actual,
                               const Vec2& dt_s) noexcept {
   if (!started_) reset(model, q, dq);
@@ -105,7 +119,7 @@ Vec2 MomentumObserver::update(const LearnedModel& model, const Vec2& q, const Ve
   const Vec2 p = inertiaMatrix(a, q) * dq_f;
   const Mat22 c = coriolisMatrixChristoffel(a, q, dq_f);
   // beta = tau + C^T dq - g - f: dp/dt = beta + tau_ext.
-  const Vec2 beta = tau_f + c.transpose() * dq_f - gravityTorque(a, q) - frictionOf(model, dq_f);
+  const Vec2 beta = tau_f + c.transpose() * dq_f - gravityTorque(a, q) - friction(model, dq_f);
   integral_ += dt_s.cwiseProduct(beta + r_);
   r_ = settings_.gain_per_s.cwiseProduct(p - p0_ - integral_);
   return r_;

@@ -245,6 +245,7 @@ void readEstimator(const YamlSection& s, double rate_hz, EstimatorSettings* e) {
   e->momentum.velocity_cutoff_hz = m.number("velocity_cutoff_hz", std::min(e->momentum.velocity_cutoff_hz, 0.3 * rate_hz),
                                             Range{0.0, 0.45 * rate_hz, true});
   e->momentum.filter_torque = m.boolean("filter_torque", e->momentum.filter_torque);
+  e->momentum.reversal_ramp_rad_s = m.number("reversal_ramp_rad_s", e->momentum.reversal_ramp_rad_s, Range::between(0.0, 1.0));
   m.finish();
   const YamlSection t = s.section("threshold");
   ThresholdSettings& th = e->post.threshold;

@@ -135,6 +135,44 @@ TEST(MomentumObserver, TorqueChatterDoesNotLeakWhenTheTorqueIsFilteredLikeTheVel
   EXPECT_GT(unfiltered, 0.05);  // the cause is the mismatch, not the model
 }
 
+// A joint creeping at a constant sub-band velocity with no motor torque beyond gravity:
+// r settles on the friction the observer assumes there. With the learned Coulomb step
+// (B = +-6 N m for |dq| >= 0.002 rad/s) that is 0 just below the band and 6 N m just
+// above; with reversal_ramp_rad_s = 0.002 it rises with |dq| and is continuous at the band.
+double creepEstimateNm(double velocity_rad_s, double ramp_rad_s) {
+  AdaptiveController c;
+  ControllerSettings cs;
+  cs.hinge.enabled = true;
+  cs.hinge.coulomb_step = true;
+  cs.hinge.band_low_rad_s = 0.002;
+  EXPECT_TRUE(c.configure(cs));
+  c.setAHat(nominalParameters());
+  c.hinge(0).set(6.0, -6.0);
+  const LearnedModel model{&c};
+  MomentumObserver obs;
+  MomentumObserverSettings s;
+  s.reversal_ramp_rad_s = ramp_rad_s;
+  EXPECT_TRUE(obs.configure(s, kRate));
+  const Vec2 q(0.0, -M_PI), dq(velocity_rad_s, 0.0);  // sub-count creep: q does not change
+  const Vec2 dt = Vec2::Constant(1.0 / kRate);
+  obs.reset(model, q, dq);
+  Vec2 r = Vec2::Zero();
+  for (int n = 0; n < 3000; ++n) r = obs.update(model, q, dq, gravityTorque(nominalParameters(), q), dt);
+  return r[0];
+}
+
+TEST(MomentumObserver, ReversalRampMakesTheCoulombStepContinuousAtTheBand) {
+  EXPECT_NEAR(creepEstimateNm(0.0019, 0.0), 0.0, 1e-6);
+  EXPECT_NEAR(creepEstimateNm(0.0021, 0.0), 6.0, 1e-6);
+  EXPECT_NEAR(creepEstimateNm(0.0010, 0.002), 3.0, 1e-6);
+  EXPECT_NEAR(creepEstimateNm(0.0019, 0.002), 5.7, 1e-6);
+  EXPECT_NEAR(creepEstimateNm(0.0021, 0.002), 6.0, 1e-6);
+  EXPECT_NEAR(creepEstimateNm(-0.0010, 0.002), -3.0, 1e-6);
+  // A ramp narrower than the band still reaches the full step at its own width.
+  EXPECT_NEAR(creepEstimateNm(0.0005, 0.001), 3.0, 1e-6);
+  EXPECT_NEAR(creepEstimateNm(0.0015, 0.001), 6.0, 1e-6);
+}
+
 TEST(Postprocess, ThresholdShrinksByTheVelocityDependentAmount) {
   ThresholdSettings t;
   EXPECT_DOUBLE_EQ(velocityThreshold(t, 0.0), 2.0);

@@ -61,6 +61,11 @@ struct MomentumObserverSettings {
   Vec2 gain_per_s = Vec2(150.0, 150.0);  // K_O: bandwidth of r, 1/K_O its time constant
   double velocity_cutoff_hz = 100.0;     // 2nd-order low-pass of dq for the momentum (encoder noise)
   bool filter_torque = true;             // the applied torque through the same low-pass as dq
+  // > 0: in beta, the hinge (learned Coulomb step) part of f_hat rises linearly over
+  // |dq_f| < this [rad/s] instead of stepping at the hinge band: a sticking joint's
+  // friction passes through zero as the position loop's torque reverses, and below the
+  // band the count-quantised dq flickers across the step (docs/config.md, section 5).
+  double reversal_ramp_rad_s = 0.0;
 };
 
 class MomentumObserver {
@@ -72,6 +77,8 @@ class MomentumObserver {
               const Vec2& dt_s) noexcept;
 
  private:
+  Vec2 friction(const LearnedModel& model, const Vec2& dq_f) const noexcept;
+
   MomentumObserverSettings settings_;
   SosFilter velocity_filter_[kJoints];
   SosFilter torque_filter_[kJoints];
