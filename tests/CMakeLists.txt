@@ -27,6 +27,7 @@ add_executable(armd_runtime_tests
   runtime/test_cli.cpp
   runtime/test_signals.cpp
   runtime/test_training_scoring.cpp
+  runtime/test_compliance_scoring.cpp
   runtime/test_command_server.cpp
   runtime/test_inputs.cpp
   runtime/test_outputs.cpp

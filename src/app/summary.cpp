@@ -135,12 +135,17 @@ Json forceEstimateJson(const RunSummaryInputs& in) {
   return j;
 }
 
-Json complianceJson(const RunSummaryInputs& in) {
-  const Config& cfg = in.cfg;
+ComplianceScore complianceScore(const RunSummaryInputs& in) {
   const std::vector<PushWindow> no_pushes;
   const std::vector<PushWindow>& pushes = in.truth ? in.truth->pushes : no_pushes;
   const WallContactSettings wall = in.truth ? in.truth->wall : WallContactSettings{};
-  const ComplianceScore score = scoreCompliance(in.logs.compliance(), pushes, cfg.compliance.admittance, wall);
+  return scoreCompliance(in.logs.compliance(), pushes, in.cfg.compliance.admittance, wall);
+}
+
+Json complianceJson(const RunSummaryInputs& in) {
+  const Config& cfg = in.cfg;
+  const WallContactSettings wall = in.truth ? in.truth->wall : WallContactSettings{};
+  const ComplianceScore score = complianceScore(in);
   const AdmittanceSettings& a = cfg.compliance.admittance;
   double slow = 0.0, fast = 0.0;
   admittanceTimeConstants(a.mass_kg[0], a.damping_ns_m[0], a.stiffness_n_m[0], &slow, &fast);
@@ -165,6 +170,14 @@ Json complianceJson(const RunSummaryInputs& in) {
   j["pushes"] = list;
   j["no_push_drift_m"] = score.no_push_drift_m;
   j["no_push_window_s"] = score.no_push_window_s;
+  const LimitCycleScore& lc = score.no_push_limit_cycle;
+  j["no_push_limit_cycle"] = {{"window_s", lc.window_s},
+                              {"peak_to_peak_m", lc.peak_to_peak_m},
+                              {"dominant_frequency_hz", lc.dominant_frequency_hz},
+                              {"dominant_amplitude_m", lc.dominant_amplitude_m},
+                              {"dominant_axis", lc.dominant_axis < 0 ? "none" : std::string(1, "xyz"[lc.dominant_axis])},
+                              {"threshold_m", lc.threshold_m},
+                              {"limit_cycle", lc.limit_cycle}};
   if (wall.enabled) {
     const WallScore& w = score.wall;
     j["wall"] = {{"contact", w.contact},
@@ -354,6 +367,17 @@ void logRunResult(const RunSummaryInputs& in) {
   if (scores.validation_samples > 0) {
     spdlog::info("validation: frozen model's torque error {:.2f} % / {:.2f} % of the RMS command ({} samples)",
                  scores.validation_pct[0], scores.validation_pct[1], scores.validation_samples);
+  }
+  if (cfg.compliance.enabled) {
+    const ComplianceScore c = complianceScore(in);
+    std::string pushes;
+    for (const PushScore& p : c.pushes) pushes += fmt::format(" {:+.2f} %", p.deflection_error_pct);
+    const LimitCycleScore& lc = c.no_push_limit_cycle;
+    spdlog::info("compliance: deflection against F/k{}; no-push drift {:.3f} mm over {:.1f} s; limit cycle {} "
+                 "(strongest oscillation {:.4f} mm at {:.2f} Hz, threshold {:.3f} mm; peak-to-peak {:.4f} mm)",
+                 pushes.empty() ? " -" : pushes, 1e3 * c.no_push_drift_m, c.no_push_window_s,
+                 lc.limit_cycle ? "FLAGGED" : "none", 1e3 * lc.dominant_amplitude_m, lc.dominant_frequency_hz,
+                 1e3 * lc.threshold_m, 1e3 * lc.peak_to_peak_m);
   }
   if (!cfg.estimator.enabled || in.logs.estimateSamples() == 0) return;
   for (bool shadow : {false, true}) {

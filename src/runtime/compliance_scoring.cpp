@@ -1,7 +1,9 @@
 #include "armd/runtime/compliance_scoring.hpp"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <complex>
 
 namespace armd {
 
@@ -22,10 +24,111 @@ Vec3 meanOver(const std::vector<ComplianceRecord>& rs, double t0, double t1, F f
   return *count ? Vec3(sum / *count) : Vec3::Zero();
 }
 
+// x less its least-squares straight line in t.
+std::vector<double> detrended(const std::vector<double>& t, const std::vector<double>& x) {
+  const std::size_t n = x.size();
+  double st = 0, sx = 0, stt = 0, stx = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    st += t[k];
+    sx += x[k];
+    stt += t[k] * t[k];
+    stx += t[k] * x[k];
+  }
+  const double den = n * stt - st * st;
+  const double slope = den > 0.0 ? (n * stx - st * sx) / den : 0.0;
+  const double offset = (sx - slope * st) / n;
+  std::vector<double> out(n);
+  for (std::size_t k = 0; k < n; ++k) out[k] = x[k] - offset - slope * t[k];
+  return out;
+}
+
+// Amplitude of the least-squares fit c + d t + a cos(w t) + b sin(w t) to x[from, n).
+double sineFitAmplitude(const std::vector<double>& t, const std::vector<double>& x, std::size_t from, double f_hz) {
+  Eigen::Matrix4d ata = Eigen::Matrix4d::Zero();
+  Eigen::Vector4d atx = Eigen::Vector4d::Zero();
+  const double t0 = t[from];
+  for (std::size_t k = from; k < x.size(); ++k) {
+    const double tt = t[k] - t0, ph = 2.0 * M_PI * f_hz * tt;
+    const Eigen::Vector4d row(1.0, tt, std::cos(ph), std::sin(ph));
+    ata += row * row.transpose();
+    atx += row * x[k];
+  }
+  const Eigen::Vector4d c = ata.ldlt().solve(atx);
+  return std::hypot(c[2], c[3]);
+}
+
 }  // namespace
 
+LimitCycleScore scoreLimitCycle(const std::vector<double>& t, const std::vector<Vec3>& disp, const LimitCycleSettings& s) {
+  LimitCycleScore out;
+  out.threshold_m = s.threshold_m;
+  const std::size_t n = std::min(t.size(), disp.size());
+  if (n < 16) return out;
+  out.window_s = t[n - 1] - t[0];
+  const double dt = out.window_s / (n - 1);
+  if (!(dt > 0.0)) return out;
+  const std::size_t half = n / 2;
+  const std::size_t m = n - half;  // samples in the second half
+  const double span = m * dt;
+  const double nyquist = 0.5 / dt;
+  const double step = 0.5 / span;  // half a DFT bin of the second half
+  std::vector<double> tt(t.begin(), t.begin() + n);
+  std::vector<double> hann(m);
+  double hann_sum = 0.0;
+  for (std::size_t k = 0; k < m; ++k) {
+    hann[k] = 0.5 - 0.5 * std::cos(2.0 * M_PI * k / (m - 1));
+    hann_sum += hann[k];
+  }
+  double best_amp = -1.0;
+  for (int axis = 0; axis < 3; ++axis) {
+    std::vector<double> x(n);
+    for (std::size_t k = 0; k < n; ++k) x[k] = disp[k][axis];
+    const std::vector<double> y = detrended(tt, x);
+    const auto [lo, hi] = std::minmax_element(y.begin(), y.end());
+    out.peak_to_peak_m = std::max(out.peak_to_peak_m, *hi - *lo);
+    // Strongest line of the second half (itself detrended) on a half-bin grid.
+    const std::vector<double> t2(tt.begin() + half, tt.end());
+    const std::vector<double> y2 = detrended(t2, std::vector<double>(y.begin() + half, y.end()));
+    double peak_f = 0.0, peak = -1.0;
+    for (double f = s.min_frequency_hz; f < nyquist; f += step) {
+      const std::complex<double> rot = std::polar(1.0, -2.0 * M_PI * f * dt);
+      std::complex<double> phasor(1.0, 0.0), sum(0.0, 0.0);
+      for (std::size_t k = 0; k < m; ++k) {
+        sum += hann[k] * y2[k] * phasor;
+        phasor *= rot;
+      }
+      const double a = 2.0 * std::abs(sum) / hann_sum;
+      if (a > peak) {
+        peak = a;
+        peak_f = f;
+      }
+    }
+    if (peak < 0.0) continue;
+    // Refine within +-1 grid step by the exact sine fit.
+    double f_best = peak_f, a_best = -1.0;
+    for (int i = -10; i <= 10; ++i) {
+      const double f = peak_f + 0.1 * i * step;
+      if (f < s.min_frequency_hz || f >= nyquist) continue;
+      const double a = sineFitAmplitude(tt, y, half, f);
+      if (a > a_best) {
+        a_best = a;
+        f_best = f;
+      }
+    }
+    if (a_best > best_amp) {
+      best_amp = a_best;
+      out.dominant_amplitude_m = a_best;
+      out.dominant_frequency_hz = f_best;
+      out.dominant_axis = axis;
+    }
+  }
+  out.limit_cycle = out.dominant_amplitude_m >= s.threshold_m;
+  return out;
+}
+
 ComplianceScore scoreCompliance(const std::vector<ComplianceRecord>& records, const std::vector<PushWindow>& pushes,
-                                const AdmittanceSettings& a, const WallContactSettings& wall) {
+                                const AdmittanceSettings& a, const WallContactSettings& wall,
+                                const LimitCycleSettings& limit_cycle) {
   ComplianceScore score;
   if (records.empty()) return score;
   const double t_end = records.back().t_s;
@@ -95,11 +198,16 @@ ComplianceScore scoreCompliance(const std::vector<ComplianceRecord>& records, co
   if (first_active >= 0.0) {
     const double until = sorted.empty() ? t_end : std::min(sorted.front().start_s, t_end);
     const double from = std::max(first_active + a.ramp_s, until - 60.0);
+    std::vector<double> t;
+    std::vector<Vec3> disp;
     for (const ComplianceRecord& r : records) {
       if (!r.active || r.t_s < from || r.t_s >= until) continue;
       score.no_push_drift_m = std::max(score.no_push_drift_m, v3(r.displacement_m).norm());
+      t.push_back(r.t_s);
+      disp.push_back(v3(r.displacement_m));
     }
     score.no_push_window_s = std::max(0.0, until - from);
+    score.no_push_limit_cycle = scoreLimitCycle(t, disp, limit_cycle);
   }
 
   if (wall.enabled) {
