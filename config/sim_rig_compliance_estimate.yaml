@@ -3,7 +3,9 @@
 # the admittance loop of config/sim_compliance_estimate.yaml (m = 100 kg, c = 2000 N s/m,
 # k = 200 N/m) on the main estimate: 60 s with no push (drift), a 6 N push along +y for
 # 60 s (deflection vs F/k = 30 mm), release. The plant is config/sim_rig_train.yaml's
-# (sources there).
+# (sources there). Measured (summary.json compliance): deflection -12.07 % of F/k, drift
+# 0.775 mm over 60 s, limit cycle none: the strongest sustained oscillation of the hold is
+# 6.8 um at 11.26 Hz along z (flagged from 0.1 mm; docs/config.md, section 12).
 # Run: armd --config config/sim_rig_compliance_estimate.yaml
 armd_config: 1
 
