@@ -46,6 +46,17 @@ controller:                         # as config/train.yaml (the rig)
   # 8.5 / 8.9 %. (The hat network interpolates linearly from its zero-velocity node to the
   # next at 0.05 rad/s: it cannot follow a jump.)
   hinge: {enabled: true, gamma: 2000, band_rad_s: [0.002, 0.02], coulomb_step: true}
+  # Dither in the test hold (docs/config.md, section 5): 6 / 5 N m at 200 Hz (0.86 / 1.1 x the
+  # learned hinge steps), ~1 um of tool-point motion. Held still, a joint's friction below
+  # its 0.001 rad/s smoothing acts as a damper of Fs / 0.001 = 7000 / 4500 N m s/rad, and the
+  # push reaches the motor current only as the arm creeps against the position loop: the
+  # command kp e lags the true external torque by 19 / 22 ms (= damper / kp). The dither
+  # keeps the joints sliding. Measured (momentum, with the ramp below) off -> on: RMS 0.30 /
+  # 0.52 / 0.40 -> 0.21 / 0.43 / 0.28 N, max 1.8 / 3.1 / 2.4 -> 1.1 / 1.6 / 1.5 N, delay
+  # 18.9 -> 7.3 ms; main estimator RMS 0.37 / 0.63 / 0.49 -> 0.28 / 0.52 / 0.38 N, max
+  # 2.6 / 4.5 / 3.4 -> 1.9 / 3.2 / 2.5 N, delay 32.8 -> 20.9 ms, zero-force RMS 0.10 / 0.31 /
+  # 0.14 -> 0.06 / 0.33 / 0.09 N. 5 / 5 N m: delay 9.2 ms; 7 / 7: the y axis 1.08 N RMS.
+  dither: {amplitude_nm: [6, 5], frequency_hz: 200}
 
 trajectory:
   phases:

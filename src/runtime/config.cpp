@@ -77,7 +77,7 @@ PdGains readGains(const YamlSection& s, const PdGains& fallback) {
   return g;
 }
 
-void readController(const YamlSection& s, ControllerSettings* c, Vec9* initial_a_hat) {
+void readController(const YamlSection& s, double rate_hz, ControllerSettings* c, Vec9* initial_a_hat) {
   c->train = readGains(s.section("train"), c->train);
   c->test = readGains(s.section("test"), c->test);
   c->deadzone_phi = s.number("deadzone_phi", c->deadzone_phi, Range{0.0, 0.1, true});
@@ -111,6 +111,11 @@ void readController(const YamlSection& s, ControllerSettings* c, Vec9* initial_a
   c->hinge.band_high_rad_s = band[1];
   c->hinge.coulomb_step = hinge.boolean("coulomb_step", c->hinge.coulomb_step);
   hinge.finish();
+
+  const YamlSection dither = s.section("dither");
+  c->dither.amplitude_nm = dither.vec2("amplitude_nm", c->dither.amplitude_nm, Range::between(0.0, 50.0));
+  c->dither.frequency_hz = dither.number("frequency_hz", c->dither.frequency_hz, Range{0.0, 0.45 * rate_hz, true});
+  dither.finish();
   s.finish();
 }
 
@@ -416,7 +421,7 @@ void loadConfig(const std::string& path, const std::vector<std::string>& overrid
   readArm(top.section("arm"), &cfg.arm);
   readState(top.section("state_estimation"), &cfg.state);
   const YamlSection controller = top.section("controller");
-  readController(controller, &cfg.controller, &cfg.initial_a_hat);
+  readController(controller, cfg.run.rate_hz, &cfg.controller, &cfg.initial_a_hat);
   // The starting model must not ask for more than the drives give at any pose: its gravity
   // torque is at most |a8| + |a9| on joint 1 and |a9| on joint 2.
   const double start_gravity_nm[kJoints] = {std::abs(cfg.initial_a_hat[7]) + std::abs(cfg.initial_a_hat[8]),

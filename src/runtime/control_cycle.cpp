@@ -293,7 +293,11 @@ CycleStatus ControlCycle::stepOnce() noexcept {
   state.q = estimator_.q();
   state.dq = estimator_.dq();
   state.dt_s = dt;
-  const ControlOutput out = controller_.update(state, desired, mode, adapting);
+  ControlOutput out = controller_.update(state, desired, mode, adapting);
+  const DitherSettings& dither = config_.controller.dither;
+  if (phase.type == PhaseType::kHold && mode == ControlMode::kTest && !adapting && dither.amplitude_nm.maxCoeff() > 0.0) {
+    out.torque_nm += dither.amplitude_nm * std::sin(2.0 * M_PI * dither.frequency_hz * t_s_);
+  }
   rec.phase = phase_;
   rec.adapting = adapting ? 1 : 0;
   rec.test_mode = mode == ControlMode::kTest ? 1 : 0;

@@ -135,6 +135,64 @@ namespace {
 
 using CommandRig = SimRig;
 
+// controller.dither: the command of a test hold carries amplitude sin(2 pi f t) on top of
+// what the controller computes; training and moves are untouched (the run is deterministic,
+// so without it the commands are equal to the bit until the hold).
+std::vector<ControlRecord> stationaryRecords(const std::vector<std::string>& extra) {
+  std::vector<std::string> sets{"run.control_log_rate_hz=3000", "trajectory.phases.1.duration_s=5",
+                                "trajectory.phases.3.duration_s=2"};
+  sets.insert(sets.end(), extra.begin(), extra.end());
+  SimRig rig("config/sim_estimate_stationary.yaml", sets);
+  std::vector<ControlRecord> out;
+  CycleStatus status = CycleStatus::kRunning;
+  while (status == CycleStatus::kRunning) {
+    status = rig.cycle->step();
+    ControlRecord r;
+    while (rig.control_queue.tryPop(r)) out.push_back(r);
+    ParamsRecord p;
+    while (rig.params_queue.tryPop(p)) {
+    }
+  }
+  EXPECT_EQ(status, CycleStatus::kFinished);
+  return out;
+}
+
+TEST(Dither, ActsOnlyInTestHoldsWithItsAmplitudeAndFrequency) {
+  const std::vector<ControlRecord> plain = stationaryRecords({});
+  const std::vector<ControlRecord> dithered =
+      stationaryRecords({"controller.dither.amplitude_nm=[6, 5]", "controller.dither.frequency_hz=200"});
+  ASSERT_EQ(plain.size(), dithered.size());
+  std::size_t before_hold = 0, in_hold = 0;
+  double c[2][2] = {{0, 0}, {0, 0}}, s[2][2] = {{0, 0}, {0, 0}};  // [run][joint]
+  for (std::size_t k = 0; k < plain.size(); ++k) {
+    if (dithered[k].phase < 3) {
+      ++before_hold;
+      EXPECT_EQ(plain[k].tau_cmd_nm[0], dithered[k].tau_cmd_nm[0]) << plain[k].t_s;
+      EXPECT_EQ(plain[k].tau_cmd_nm[1], dithered[k].tau_cmd_nm[1]) << plain[k].t_s;
+      continue;
+    }
+    ++in_hold;
+    const double ph = 2.0 * M_PI * 200.0 * dithered[k].t_s;
+    for (int i = 0; i < 2; ++i) {
+      c[0][i] += plain[k].tau_cmd_nm[i] * std::cos(ph);
+      s[0][i] += plain[k].tau_cmd_nm[i] * std::sin(ph);
+      c[1][i] += dithered[k].tau_cmd_nm[i] * std::cos(ph);
+      s[1][i] += dithered[k].tau_cmd_nm[i] * std::sin(ph);
+    }
+  }
+  ASSERT_GT(before_hold, 30000u);
+  ASSERT_GT(in_hold, 5000u);
+  auto line = [&](int run, int i) { return 2.0 * std::hypot(c[run][i], s[run][i]) / in_hold; };
+  EXPECT_LT(line(0, 0), 0.1);
+  EXPECT_LT(line(0, 1), 0.1);
+  // The 200 Hz line of the held command: the dither plus the position loop's answer to
+  // the motion it causes (on this smooth-friction arm 7.7 / 6.8 N m for 6 / 5 N m).
+  EXPECT_GT(line(1, 0), 6.0);
+  EXPECT_LT(line(1, 0), 9.0);
+  EXPECT_GT(line(1, 1), 5.0);
+  EXPECT_LT(line(1, 1), 8.0);
+}
+
 TEST(OperatorCommands, HoldAtFullSpeedBrakesWithoutJumpOrSaturation) {
   // Joint 1 near 0.9 rad/s at t = 3.5 s of the training: hold must brake, not stop dead.
   CommandRig rig("config/sim_train.yaml", {"run.control_log_rate_hz=3000"});

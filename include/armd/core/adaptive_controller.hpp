@@ -23,6 +23,15 @@ struct PdGains {
   Vec2 kd = Vec2(300.0, 300.0);    // [N m s/rad]
 };
 
+// A torque dither added to the command in test-mode hold phases (by the control cycle):
+// tau_i += amplitude_i sin(2 pi f t). It keeps a held joint out of stiction, so an
+// external push reaches the motor current without first creeping the arm through the
+// friction's low-velocity regime (docs/config.md, section 5). Zero amplitude = off.
+struct DitherSettings {
+  Vec2 amplitude_nm = Vec2::Zero();  // [N m] per joint
+  double frequency_hz = 200.0;       // [Hz]
+};
+
 struct ControllerSettings {
   PdGains train;                               // Table A.2, training
   PdGains test{Vec2(320000.0, 210000.0), Vec2(1700.0, 1700.0)};
@@ -31,6 +40,7 @@ struct ControllerSettings {
   double gamma_c = 3000.0;                     // RBF learning gain
   RbfLattice rbf[kJoints];
   HingeSettings hinge;
+  DitherSettings dither;
   DofMode dof = DofMode::kTwoDof;
 };
 
