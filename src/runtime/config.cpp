@@ -115,6 +115,7 @@ void readController(const YamlSection& s, double rate_hz, ControllerSettings* c,
   const YamlSection dither = s.section("dither");
   c->dither.amplitude_nm = dither.vec2("amplitude_nm", c->dither.amplitude_nm, Range::between(0.0, 50.0));
   c->dither.frequency_hz = dither.number("frequency_hz", c->dither.frequency_hz, Range{0.0, 0.45 * rate_hz, true});
+  c->dither.moving = dither.boolean("moving", c->dither.moving);
   dither.finish();
   s.finish();
 }

@@ -295,7 +295,8 @@ CycleStatus ControlCycle::stepOnce() noexcept {
   state.dt_s = dt;
   ControlOutput out = controller_.update(state, desired, mode, adapting);
   const DitherSettings& dither = config_.controller.dither;
-  if (phase.type == PhaseType::kHold && mode == ControlMode::kTest && !adapting && dither.amplitude_nm.maxCoeff() > 0.0) {
+  const bool dithered_phase = phase.type == PhaseType::kHold || (dither.moving && phase.type == PhaseType::kSinusoids);
+  if (dithered_phase && mode == ControlMode::kTest && !adapting && dither.amplitude_nm.maxCoeff() > 0.0) {
     out.torque_nm += dither.amplitude_nm * std::sin(2.0 * M_PI * dither.frequency_hz * t_s_);
   }
   rec.phase = phase_;

@@ -23,13 +23,15 @@ struct PdGains {
   Vec2 kd = Vec2(300.0, 300.0);    // [N m s/rad]
 };
 
-// A torque dither added to the command in test-mode hold phases (by the control cycle):
+// A torque dither added to the command in test-mode hold phases, and with `moving` in
+// test-mode sinusoid phases too (by the control cycle):
 // tau_i += amplitude_i sin(2 pi f t). It keeps a held joint out of stiction, so an
 // external push reaches the motor current without first creeping the arm through the
 // friction's low-velocity regime (docs/config.md, section 5). Zero amplitude = off.
 struct DitherSettings {
   Vec2 amplitude_nm = Vec2::Zero();  // [N m] per joint
   double frequency_hz = 200.0;       // [Hz]
+  bool moving = false;               // also in test-gain sinusoid phases (frozen model)
 };
 
 struct ControllerSettings {
