@@ -101,7 +101,10 @@ estimator:                          # SPEC 6 (docs/config.md)
   # observer instead of stepping there. Measured (docs/config.md, section 5): stationary RMS 0.34 / 0.60 /
   # 0.46 -> 0.30 / 0.52 / 0.40 N, delay 29.6 -> 19.0 ms; dynamic RMS 1.39 / 1.85 / 1.93 -> 1.10 / 1.17 /
   # 1.28 N, max 18 / 25 / 29 -> 6.2 / 7.5 / 9.1 N. 0.001 (the plant's smoothing velocity, which the
-  # controller cannot learn) gives a stationary delay of 8.6 ms.
+  # controller cannot learn) gives a stationary delay of 8.6 ms. (These without the dither.
+  # With it, ramp off: RMS 0.35 / 0.56 / 0.47 N, delay 18.0 ms; on: 0.21 / 0.43 / 0.28 N,
+  # 7.3 ms. Each alone leaves the delay at 18-19 ms: the dither keeps the joint sliding
+  # through the ramp, and the ramp then averages the friction as the plant does.)
   threshold: {enabled: false, velocity_band_rad_s: [0.01, 0.02], torque_nm: [2.0, 1.0]}
   low_velocity_average: {enabled: false, velocity_rad_s: 0.01, window_s: 1.0}
   force_deadband_n: 0
