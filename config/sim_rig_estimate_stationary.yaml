@@ -46,17 +46,19 @@ controller:                         # as config/train.yaml (the rig)
   # 8.5 / 8.9 %. (The hat network interpolates linearly from its zero-velocity node to the
   # next at 0.05 rad/s: it cannot follow a jump.)
   hinge: {enabled: true, gamma: 2000, band_rad_s: [0.002, 0.02], coulomb_step: true}
-  # Dither in the test hold (docs/config.md, section 5): 6 / 5 N m at 200 Hz (0.86 / 1.1 x the
-  # learned hinge steps), ~1 um of tool-point motion. Held still, a joint's friction below
-  # its 0.001 rad/s smoothing acts as a damper of Fs / 0.001 = 7000 / 4500 N m s/rad, and the
-  # push reaches the motor current only as the arm creeps against the position loop: the
-  # command kp e lags the true external torque by 19 / 22 ms (= damper / kp). The dither
-  # keeps the joints sliding. Measured (momentum, with the ramp below) off -> on: RMS 0.30 /
-  # 0.52 / 0.40 -> 0.21 / 0.43 / 0.28 N, max 1.8 / 3.1 / 2.4 -> 1.1 / 1.6 / 1.5 N, delay
-  # 18.9 -> 7.3 ms; main estimator RMS 0.37 / 0.63 / 0.49 -> 0.28 / 0.52 / 0.38 N, max
-  # 2.6 / 4.5 / 3.4 -> 1.9 / 3.2 / 2.5 N, delay 32.8 -> 20.9 ms, zero-force RMS 0.10 / 0.31 /
-  # 0.14 -> 0.06 / 0.33 / 0.09 N. 5 / 5 N m: delay 9.2 ms; 7 / 7: the y axis 1.08 N RMS.
-  dither: {amplitude_nm: [6, 5], frequency_hz: 200}
+  # Dither in the test hold (docs/config.md, section 5): the learned Coulomb step's size at
+  # 200 Hz (hinge_fraction 1: 7.0 / 4.3 N m here), ~1 um of tool-point motion. Held still, a
+  # joint's friction below its 0.001 rad/s smoothing acts as a damper of Fs / 0.001 = 7000 /
+  # 4500 N m s/rad, and a push reaches the motor current only as the arm creeps against the
+  # position loop: the command kp e lags the true external torque by 19 / 22 ms (= damper /
+  # kp). The dither keeps the joints sliding. Measured (momentum, with the ramp below) off ->
+  # on: RMS 0.30 / 0.52 / 0.40 -> 0.22 / 0.50 / 0.30 N, max 1.8 / 3.1 / 2.4 -> 1.0 / 2.0 /
+  # 1.4 N, delay 18.9 -> 6.3 ms; main estimator RMS 0.37 / 0.63 / 0.49 -> 0.25 / 0.48 / 0.34 N,
+  # max 2.6 / 4.5 / 3.4 -> 1.6 / 3.4 / 2.1 N, delay 32.8 -> 19.6 ms, zero-force RMS 0.10 /
+  # 0.31 / 0.14 -> 0.12 / 0.18 / 0.15 N. Fixed amplitudes [6, 5] do as well here (delay
+  # 7.3 ms) but not on a plant with 20 % more static friction (13.3 ms; hinge_fraction,
+  # retrained: 8.7 ms) or 20 % less (y RMS 0.72 N; hinge_fraction: 0.42 N, 4.3 ms).
+  dither: {hinge_fraction: 1.0, frequency_hz: 200}
 
 trajectory:
   phases:
@@ -102,9 +104,9 @@ estimator:                          # SPEC 6 (docs/config.md)
   # 0.46 -> 0.30 / 0.52 / 0.40 N, delay 29.6 -> 19.0 ms; dynamic RMS 1.39 / 1.85 / 1.93 -> 1.10 / 1.17 /
   # 1.28 N, max 18 / 25 / 29 -> 6.2 / 7.5 / 9.1 N. 0.001 (the plant's smoothing velocity, which the
   # controller cannot learn) gives a stationary delay of 8.6 ms. (These without the dither.
-  # With it, ramp off: RMS 0.35 / 0.56 / 0.47 N, delay 18.0 ms; on: 0.21 / 0.43 / 0.28 N,
-  # 7.3 ms. Each alone leaves the delay at 18-19 ms: the dither keeps the joint sliding
-  # through the ramp, and the ramp then averages the friction as the plant does.)
+  # With a [6, 5] N m dither, ramp off: RMS 0.35 / 0.56 / 0.47 N, delay 18.0 ms; on: 0.21 /
+  # 0.43 / 0.28 N, 7.3 ms. Each alone leaves the delay at 18-19 ms: the dither keeps the
+  # joint sliding through the ramp, and the ramp then averages the friction as the plant does.)
   threshold: {enabled: false, velocity_band_rad_s: [0.01, 0.02], torque_nm: [2.0, 1.0]}
   low_velocity_average: {enabled: false, velocity_rad_s: 0.01, window_s: 1.0}
   force_deadband_n: 0

@@ -116,6 +116,7 @@ void readController(const YamlSection& s, double rate_hz, ControllerSettings* c,
   c->dither.amplitude_nm = dither.vec2("amplitude_nm", c->dither.amplitude_nm, Range::between(0.0, 50.0));
   c->dither.frequency_hz = dither.number("frequency_hz", c->dither.frequency_hz, Range{0.0, 0.45 * rate_hz, true});
   c->dither.moving = dither.boolean("moving", c->dither.moving);
+  c->dither.hinge_fraction = dither.number("hinge_fraction", c->dither.hinge_fraction, Range::between(0.0, 5.0));
   dither.finish();
   s.finish();
 }

@@ -296,8 +296,14 @@ CycleStatus ControlCycle::stepOnce() noexcept {
   ControlOutput out = controller_.update(state, desired, mode, adapting);
   const DitherSettings& dither = config_.controller.dither;
   const bool dithered_phase = phase.type == PhaseType::kHold || (dither.moving && phase.type == PhaseType::kSinusoids);
-  if (dithered_phase && mode == ControlMode::kTest && !adapting && dither.amplitude_nm.maxCoeff() > 0.0) {
-    out.torque_nm += dither.amplitude_nm * std::sin(2.0 * M_PI * dither.frequency_hz * t_s_);
+  if (dithered_phase && mode == ControlMode::kTest && !adapting &&
+      (dither.amplitude_nm.maxCoeff() > 0.0 || dither.hinge_fraction > 0.0)) {
+    Vec2 amplitude = dither.amplitude_nm;
+    for (int i = 0; i < kJoints; ++i) {
+      const HingeFriction& h = controller_.hinge(i);
+      amplitude[i] += dither.hinge_fraction * std::max(std::abs(h.positive()), std::abs(h.negative()));
+    }
+    out.torque_nm += amplitude * std::sin(2.0 * M_PI * dither.frequency_hz * t_s_);
   }
   rec.phase = phase_;
   rec.adapting = adapting ? 1 : 0;

@@ -32,6 +32,9 @@ struct DitherSettings {
   Vec2 amplitude_nm = Vec2::Zero();  // [N m] per joint
   double frequency_hz = 200.0;       // [Hz]
   bool moving = false;               // also in test-gain sinusoid phases (frozen model)
+  // Adds this many times the joint's learned Coulomb step max(|B+|, |B-|) to the
+  // amplitude, so the dither follows the stiction the controller has learned.
+  double hinge_fraction = 0.0;
 };
 
 struct ControllerSettings {
