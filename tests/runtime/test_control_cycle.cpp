@@ -138,7 +138,7 @@ using CommandRig = SimRig;
 // controller.dither: the command of a test hold carries amplitude sin(2 pi f t) on top of
 // what the controller computes; training and moves are untouched (the run is deterministic,
 // so without it the commands are equal to the bit until the hold).
-std::vector<ControlRecord> stationaryRecords(const std::vector<std::string>& extra) {
+std::vector<ControlRecord> stationaryRecords(const std::vector<std::string>& extra, Vec2* hinge_step_nm = nullptr) {
   std::vector<std::string> sets{"run.control_log_rate_hz=3000", "trajectory.phases.1.duration_s=5",
                                 "trajectory.phases.3.duration_s=2"};
   sets.insert(sets.end(), extra.begin(), extra.end());
@@ -154,7 +154,43 @@ std::vector<ControlRecord> stationaryRecords(const std::vector<std::string>& ext
     }
   }
   EXPECT_EQ(status, CycleStatus::kFinished);
+  if (hinge_step_nm) {
+    for (int i = 0; i < 2; ++i) {
+      const HingeFriction& h = rig.cycle->controller().hinge(i);
+      (*hinge_step_nm)[i] = std::max(std::abs(h.positive()), std::abs(h.negative()));
+    }
+  }
   return out;
+}
+
+// hinge_fraction: the amplitude is that fraction of the learned Coulomb step.
+TEST(Dither, HingeFractionScalesWithTheLearnedCoulombStep) {
+  Vec2 step = Vec2::Zero();
+  const std::vector<std::string> hinge{"controller.hinge.enabled=true", "controller.hinge.coulomb_step=true"};
+  std::vector<std::string> sets = hinge;
+  sets.push_back("controller.dither.hinge_fraction=1.0");
+  const std::vector<ControlRecord> plain = stationaryRecords(hinge);
+  const std::vector<ControlRecord> dithered = stationaryRecords(sets, &step);
+  ASSERT_EQ(plain.size(), dithered.size());
+  ASSERT_GT(step.minCoeff(), 0.05);  // 5 s of training learns some step on this smooth arm
+  double c[2] = {0, 0}, s[2] = {0, 0};
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < plain.size(); ++k) {
+    if (dithered[k].phase < 3) continue;
+    ++n;
+    const double ph = 2.0 * M_PI * 200.0 * dithered[k].t_s;
+    for (int i = 0; i < 2; ++i) {
+      const double d = dithered[k].tau_cmd_nm[i] - plain[k].tau_cmd_nm[i];
+      c[i] += d * std::cos(ph);
+      s[i] += d * std::sin(ph);
+    }
+  }
+  ASSERT_GT(n, 5000u);
+  for (int i = 0; i < 2; ++i) {
+    const double line = 2.0 * std::hypot(c[i], s[i]) / n;
+    EXPECT_GT(line, step[i]) << i;  // the dither plus the position loop's answer
+    EXPECT_LT(line, 2.0 * step[i]) << i;  // measured 1.1 / 1.7 x
+  }
 }
 
 TEST(Dither, ActsOnlyInTestHoldsWithItsAmplitudeAndFrequency) {
