@@ -1,8 +1,11 @@
 #include "armd/runtime/yaml_reader.hpp"
 
+#include <yaml-cpp/eventhandler.h>
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "armd/runtime/input_file.hpp"
@@ -308,6 +311,32 @@ void checkPlainTree(const YAML::Node& n, const std::string& origin, bool is_file
   }
 }
 
+// Records where a document's first event is; ignores the rest.
+class FirstEventMark : public YAML::EventHandler {
+ public:
+  YAML::Mark mark = YAML::Mark::null_mark();
+  void OnDocumentStart(const YAML::Mark& m) override { mark = m; }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& m, YAML::anchor_t) override { first(m); }
+  void OnAlias(const YAML::Mark& m, YAML::anchor_t) override { first(m); }
+  void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t, const std::string&) override { first(m); }
+  void OnSequenceStart(const YAML::Mark& m, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    first(m);
+  }
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark& m, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    first(m);
+  }
+  void OnMapEnd() override {}
+
+ private:
+  bool seen_ = false;
+  void first(const YAML::Mark& m) {
+    if (!seen_) mark = m;
+    seen_ = true;
+  }
+};
+
 // Parses text that must hold exactly one YAML document.
 YAML::Node parseOneDocument(const std::string& text, const std::string& origin, bool is_file) {
   // yaml-cpp recurses per nesting level: refuse absurd nesting before it parses.
@@ -317,19 +346,30 @@ YAML::Node parseOneDocument(const std::string& text, const std::string& origin, 
     else if (c == ']' || c == '}') depth--;
     if (depth > 4 * kMaxYamlDepth) throw ConfigError(origin + ": nested deeper than " + std::to_string(kMaxYamlDepth) + " levels");
   }
-  std::vector<YAML::Node> docs;
+  // Not YAML::LoadAll: in yaml-cpp 0.7 (Debian's) it loops forever, allocating, on a stray
+  // token after a document ("[1], x", a lone ","), because the parser keeps reporting an
+  // empty document without consuming the token (jbeder/yaml-cpp#1040, fixed upstream by
+  // #1319). The fuzz target found it. Instead: the first document through YAML::Load, and a
+  // second, bounded pass that only asks whether anything follows it.
+  YAML::Node root;
+  std::optional<YAML::Mark> second;
   try {
-    docs = YAML::LoadAll(text);
+    root = YAML::Load(text);
+    std::istringstream stream(text);
+    YAML::Parser parser(stream);
+    FirstEventMark first_document;
+    FirstEventMark after_first;
+    if (parser.HandleNextDocument(first_document) && parser.HandleNextDocument(after_first)) second = after_first.mark;
   } catch (const YAML::ParserException& e) {
     throw ConfigError((is_file ? origin + ":" + std::to_string(e.mark.line + 1) : origin) + ": YAML syntax error: " + e.msg);
   } catch (const YAML::Exception& e) {
     throw ConfigError(origin + ": YAML error: " + e.msg);
   }
-  if (docs.size() > 1) {
-    throw ConfigError((is_file ? lineOf(origin, docs[1]) : origin) +
-                      ": a second YAML document; armd reads one document per file");
+  if (second) {
+    throw ConfigError((is_file ? origin + ":" + std::to_string(second->line + 1) : origin) +
+                      ": a second YAML document (or a stray token after the first); armd reads one "
+                      "document per file");
   }
-  YAML::Node root = docs.empty() ? YAML::Node() : docs.front();
   long nodes = 0;
   if (root) checkPlainTree(root, origin, is_file, 0, &nodes);
   return root;

@@ -16,5 +16,6 @@ foreach(name IN LISTS ARMD_FUZZ_TARGETS)
        ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name}/*)
   if(NOT ARMD_FUZZ AND inputs)
     add_test(NAME FuzzReplay.${name} COMMAND fuzz_${name}_replay ${inputs})
+    set_tests_properties(FuzzReplay.${name} PROPERTIES TIMEOUT 120)  # a regression that hangs fails, not blocks
   endif()
 endforeach()

@@ -90,6 +90,21 @@ TEST(Inputs, OneYamlDocumentOnlyAndNoTagsOrComplexKeys) {
   EXPECT_NE(err.find("nested deeper than 32 levels"), std::string::npos) << err;
 }
 
+// yaml-cpp 0.7's LoadAll never returns on a stray token after a document (it reports one
+// empty document after another); the fuzz targets found it in a --set value and in a
+// learned-parameter file. Each must now be refused, at once.
+TEST(Inputs, StrayTokenAfterADocumentIsRefusedNotLoopedOn) {
+  TempDir dir;
+  std::string err = loadError(sourcePath(kTrain), {"run.name=[1], x"});
+  EXPECT_EQ(err.rfind("--set run.name: a second YAML document (or a stray token after the first)", 0), 0u) << err;
+  err = loadError(sourcePath(kTrain), {"run.name={a: 1}, x"});
+  EXPECT_EQ(err.rfind("--set run.name: a second YAML document", 0), 0u) << err;
+  err = textError(dir, std::string("[1], x\n"));
+  EXPECT_NE(err.find(":1: a second YAML document"), std::string::npos) << err;
+  err = textError(dir, std::string(",\n"));
+  EXPECT_FALSE(err.empty());
+}
+
 TEST(Inputs, NumbersAreDecimalAndNamesPrintable) {
   TempDir dir;
   std::string err = textError(dir, editedConfig(kTrain, "rate_hz: 3000", "rate_hz: 0xBB8"));
