@@ -4,11 +4,15 @@
 # plus the shipped configurations for the config loader). Prints executions and time per
 # target. A crash is left in build-fuzz/artifacts/<name>/; copy it to
 # tests/fuzz/regressions/<name>/ (after the fix) so every ctest run replays it.
+# FUZZ_SEED (default 1) makes the test command's run repeatable: what passed here passes on
+# CI unless CI's machine gets further in the same time. FUZZ_SEED=0 lets libFuzzer pick one
+# (use it, with a longer FUZZ_SECONDS, to hunt for new bugs).
 #
-#   FUZZ_SECONDS=60 tools/fuzz.sh [TARGET...]
+#   FUZZ_SECONDS=60 FUZZ_SEED=1 tools/fuzz.sh [TARGET...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${FUZZ_SECONDS:-60}
+seed=${FUZZ_SEED:-1}
 targets=("$@")
 [ ${#targets[@]} -eq 0 ] && targets=(config learned_params force_csv command_line)
 launcher=()
@@ -29,7 +33,7 @@ for t in "${targets[@]}"; do
   log=build-fuzz/fuzz_$t.log
   set +e
   ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    build-fuzz/tests/fuzz/fuzz_"$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
+    build-fuzz/tests/fuzz/fuzz_"$t" -max_total_time="$seconds" -seed="$seed" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
     -print_final_stats=1 -artifact_prefix="$artifacts"/ "$corpus" > "$log" 2>&1
   rc=$?
   set -e

@@ -21,5 +21,4 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 bash tools/sanitize.sh
-# tools/fuzz.sh is not run here yet: its config and learned-parameter targets found inputs
-# that run past libFuzzer's 10 s timeout (see the closing note); they come back once fixed.
+bash tools/fuzz.sh
