@@ -64,6 +64,15 @@ def a_true_of(summary):
     return [float(x) for x in a]
 
 
+def a_true_learnable(summary):
+    """(a_true in the controller's units, scaled?): the truth divided by the Km ratio when the
+    summary gives it and it differs (a rig-like plant), else a_true_of(summary)."""
+    scaled = summary.get("a_true_controller_units")
+    if isinstance(scaled, list) and len(scaled) == 9 and None not in scaled and scaled != summary.get("a_true"):
+        return [float(x) for x in scaled], True
+    return a_true_of(summary), False
+
+
 def km_ratio(run, joint):
     """True Km / the controller's Km of a simulated joint (1 if not given)."""
     cfg = run["config"] or {}
@@ -174,13 +183,14 @@ def make_figure(run, logdir, out):
     significant = [n for n in (summary.get("significant_error_pct") or DEFAULT_SIGNIFICANT)
                    if n in names]
     others = [n for n in names if n not in significant]
-    a_true = a_true_of(summary)
+    a_true, scaled = a_true_learnable(summary)
+    truth = " (true / Km ratio dashed)" if scaled else " (true dashed)"
 
     fig = plt.figure(figsize=(14, 12), layout="constrained")
     grid = fig.add_gridspec(3, 10)  # top row 6:4, the joint rows 5:5
     plot_parameters(fig.add_subplot(grid[0, :6]), params, significant, a_true,
                     "Significant parameters " + ", ".join(significant)
-                    + (" (true dashed)" if a_true else ""))
+                    + (truth if a_true else ""))
     plot_parameters(fig.add_subplot(grid[0, 6:]), params, others, a_true, "Other parameters")
     for j, cols in ((1, slice(0, 5)), (2, slice(5, 10))):
         plot_friction(fig.add_subplot(grid[1, cols]), run, j)
@@ -195,10 +205,8 @@ def make_figure(run, logdir, out):
 def print_table(run):
     summary = run["summary"]
     a_hat = run["learned"].get("a_hat") or summary.get("a_hat")
-    a_true = a_true_of(summary)
-    scaled = summary.get("a_true_controller_units")
-    if isinstance(scaled, list) and len(scaled) == 9 and None not in scaled and scaled != summary.get("a_true"):
-        a_true = [float(x) for x in scaled]  # the truth divided by the Km ratio
+    a_true, scaled = a_true_learnable(summary)
+    if scaled:
         print("a_true in the controller's units (divided by the Km ratio)")
     significant = summary.get("significant_error_pct") or DEFAULT_SIGNIFICANT
     print(f"{'param':<7}{'a_hat':>12}{'a_true':>12}{'error %':>10}")
