@@ -156,6 +156,10 @@ int YamlSection::integer(const std::string& key, int fallback, Range range) cons
   if (n && !n.IsNull()) v = toNumber(n, key);
   if (v != std::floor(v)) fail(key, "expected an integer");
   check(v, key, range);
+  // Whatever the range allows, the value must fit an int (1e10 would be undefined to convert).
+  if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max()) {
+    fail(key, "integer out of range");
+  }
   effective_[key] = static_cast<int>(v);
   return static_cast<int>(v);
 }

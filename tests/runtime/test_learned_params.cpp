@@ -76,6 +76,11 @@ TEST(LearnedParams, TruncatedCorruptOrMismatchedFilesAreRejectedWithFileAndKey) 
   bad.replace(bad.find("a_hat: [") + 8, 0, ".nan, ");
   test::writeFile(dir / "n.yaml", bad);
   EXPECT_NE(errorOf(dir / "n.yaml").find("a_hat"), std::string::npos);
+  // An integer beyond int (found by fuzz_learned_params: converting it was undefined).
+  bad = good;
+  bad.replace(bad.find("joints: 2"), 9, "joints: 33333333329");
+  test::writeFile(dir / "i.yaml", bad);
+  EXPECT_NE(errorOf(dir / "i.yaml").find(":7: joints: integer out of range"), std::string::npos) << errorOf(dir / "i.yaml");
   // Not a learned-parameter file at all.
   test::writeFile(dir / "x.yaml", "run: {rate_hz: 3000}\n");
   EXPECT_NE(errorOf(dir / "x.yaml").find("not an armd learned-parameter file"), std::string::npos);
