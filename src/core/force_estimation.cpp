@@ -27,8 +27,20 @@ Vec2 frictionOf(const LearnedModel& model, const Vec2& dq) {
 
 }  // namespace
 
-bool ResidualEstimator::configure(const EllipticSpec& filter, double rate_hz) {
+bool inReversalWindow(const ReversalHoldSettings& s, double dq_desired, double ddq_desired) noexcept {
+  if (!s.enabled || !(std::abs(ddq_desired) >= s.min_acceleration_rad_s2)) return false;
+  const bool approaching = dq_desired * ddq_desired < 0.0;  // the desired speed is falling
+  return std::abs(dq_desired) < (approaching ? s.approach_velocity_rad_s : s.leave_velocity_rad_s);
+}
+
+bool ResidualEstimator::configure(const EllipticSpec& filter, double rate_hz, const ReversalHoldSettings& hold) {
   if (!designEllipticLowpass(filter, rate_hz, &coefficients_)) return false;
+  if (hold.enabled && !(hold.approach_velocity_rad_s > 0.0 && hold.leave_velocity_rad_s > 0.0 &&
+                       hold.min_acceleration_rad_s2 >= 0.0 && hold.max_s > 0.0)) {
+    return false;
+  }
+  hold_ = hold;
+  max_hold_cycles_ = static_cast<long>(std::llround(hold.max_s * rate_hz));
   for (int i = 0; i < kJoints; ++i) {
     accel_filter_[i].configure(coefficients_);
     residual_filter_[i].configure(coefficients_);
@@ -44,11 +56,14 @@ void ResidualEstimator::reset(const Vec2& residual0) noexcept {
   }
   ddq_filtered_.setZero();
   residual_raw_ = residual0;
+  output_ = residual0;
+  hold_cycles_[0] = hold_cycles_[1] = 0;
   started_ = true;
 }
 
 Vec2 ResidualEstimator::update(const LearnedModel& model, const Vec2& q, const Vec2& dq, const Vec2& ddq_raw,
-                               const Vec2& tau_actual) noexcept {
+                               const Vec2& tau_actual, const Vec2& dq_desired,
+                               const Vec2& ddq_desired) noexcept {
   for (int i = 0; i < kJoints; ++i) ddq_filtered_[i] = accel_filter_[i].filter(ddq_raw[i]);
   // (3-4) with the raw acceleration: the residual filter below is then the only filter
   // on every term, so the inertia term is not delayed by a second pass (18 ms) against
@@ -57,9 +72,15 @@ Vec2 ResidualEstimator::update(const LearnedModel& model, const Vec2& q, const V
   // ddq_filtered_ is kept for the log (control.csv ddq_filtered*).
   residual_raw_ = regressorEstimation(q, dq, ddq_raw) * model.aHat() + frictionOf(model, dq) - tau_actual;
   if (!started_) reset(residual_raw_);
-  Vec2 out;
-  for (int i = 0; i < kJoints; ++i) out[i] = residual_filter_[i].filter(residual_raw_[i]);
-  return out;
+  for (int i = 0; i < kJoints; ++i) {
+    // Through a reversal the filter is fed its own last output (ReversalHoldSettings); a
+    // window that outlasts max_s is a rest, and the raw residual resumes.
+    const bool window = inReversalWindow(hold_, dq_desired[i], ddq_desired[i]);
+    hold_cycles_[i] = window ? hold_cycles_[i] + 1 : 0;
+    const bool hold = window && hold_cycles_[i] <= max_hold_cycles_;
+    output_[i] = residual_filter_[i].filter(hold ? output_[i] : residual_raw_[i]);
+  }
+  return output_;
 }
 
 bool MomentumObserver::configure(const MomentumObserverSettings& settings, double rate_hz) {

@@ -246,6 +246,17 @@ void readEstimator(const YamlSection& s, double rate_hz, EstimatorSettings* e) {
                                             Range{0.0, 0.45 * rate_hz, true});
   e->momentum.filter_torque = m.boolean("filter_torque", e->momentum.filter_torque);
   m.finish();
+  const YamlSection rh = s.section("reversal_hold");
+  ReversalHoldSettings& hold = e->reversal_hold;
+  hold.enabled = rh.boolean("enabled", hold.enabled);
+  const Vec2 hv = rh.vec2("velocity_rad_s", Vec2(hold.approach_velocity_rad_s, hold.leave_velocity_rad_s),
+                          Range::positive());
+  hold.approach_velocity_rad_s = hv[0];
+  hold.leave_velocity_rad_s = hv[1];
+  hold.min_acceleration_rad_s2 =
+      rh.number("min_acceleration_rad_s2", hold.min_acceleration_rad_s2, Range::nonNegative());
+  hold.max_s = rh.number("max_s", hold.max_s, Range{0.0, 60.0, true});
+  rh.finish();
   const YamlSection t = s.section("threshold");
   ThresholdSettings& th = e->post.threshold;
   th.enabled = t.boolean("enabled", th.enabled);

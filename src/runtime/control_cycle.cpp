@@ -22,7 +22,7 @@ bool ControlCycle::configure(std::string* error) {
   const double rate = config_.run.rate_hz;
   const EstimatorSettings& est = config_.estimator;
   if (est.enabled) {
-    if (!residual_.configure(est.filter, rate)) {
+    if (!residual_.configure(est.filter, rate, est.reversal_hold)) {
       *error = "estimator.filter: no elliptic filter with these numbers at run.rate_hz";
       return false;
     }
@@ -389,7 +389,8 @@ bool ControlCycle::estimateForce(const RawInputs& in, const Vec2& tau_meas, cons
   if (!est.enabled) return true;
 
   const LearnedModel model{&controller_};
-  tau_residual_ = residual_.update(model, estimator_.q(), estimator_.dq(), estimator_.ddqRaw(), tau_meas);
+  tau_residual_ = residual_.update(model, estimator_.q(), estimator_.dq(), estimator_.ddqRaw(), tau_meas, desired.dq,
+                                  desired.ddq);
   tau_momentum_ = momentum_.update(model, estimator_.q(), estimator_.dq(), tau_meas, dt);
   auto pick = [&](EstimatorKind kind) { return kind == EstimatorKind::kResidual ? tau_residual_ : tau_momentum_; };
   stages_main_ = post_main_.update(pick(est.main), desired.dq, j);

@@ -6,7 +6,8 @@
 //                       (3-4), ddq the differenced velocity, the residual through the
 //                       elliptic filter: every term filtered once (the thesis filtered ddq
 //                       before as well, delaying the inertia term twice; the once-filtered
-//                       ddq_f is still computed for the log).
+//                       ddq_f is still computed for the log). Optionally held through a
+//                       velocity reversal of the desired motion (ReversalHoldSettings).
 //   MomentumObserver    generalized momentum p = H(q) dq (De Luca & Mattone 2003):
 //                       r = K_O (p - p(0) - integral(tau_actual + C^T dq - g - f_hat + r) dt),
 //                       dr/dt = K_O (tau_ext - r); no acceleration needed. dq and (by
@@ -35,25 +36,54 @@ struct LearnedModel {
   double friction(int joint, double v) const { return controller->learnedFriction(joint, v); }
 };
 
+// Reversal hold of the residual. Around a velocity reversal of joint i's desired motion
+// (|ddq_d,i| >= min_acceleration_rad_s2, |dq_d,i| below approach_velocity_rad_s while the
+// desired speed falls, below leave_velocity_rad_s while it rises again) the arm creeps and
+// sticks: the measured dq is a count or two per cycle, the learned Coulomb step flickers on
+// it, and while stuck the friction is anywhere in [-F_s, F_s], so (3-4) cannot tell
+// friction from an external torque. Through that window the residual filter is fed its own
+// last output instead of the raw residual: the estimate keeps its pre-reversal value and
+// resumes from it afterwards. max_s bounds one hold. Off by default.
+struct ReversalHoldSettings {
+  bool enabled = false;
+  double approach_velocity_rad_s = 0.006;  // window edge before the reversal [rad/s]
+  double leave_velocity_rad_s = 0.003;     // window edge after it [rad/s]
+  double min_acceleration_rad_s2 = 0.005;  // |ddq_d| at least this: passing through, not resting
+  double max_s = 0.5;                      // longest single hold [s]
+};
+
+// True if joint motion (dq_d, ddq_d) is inside a reversal window of s.
+bool inReversalWindow(const ReversalHoldSettings& s, double dq_desired, double ddq_desired) noexcept;
+
 class ResidualEstimator {
  public:
-  bool configure(const EllipticSpec& filter, double rate_hz);
+  bool configure(const EllipticSpec& filter, double rate_hz, const ReversalHoldSettings& hold = {});
   void reset(const Vec2& residual0) noexcept;
 
-  // One cycle; returns the filtered residual tau_ext [N m].
+  // One cycle; returns the filtered residual tau_ext [N m]. dq_desired / ddq_desired (the
+  // nominal trajectory) only drive the reversal hold; the overload without them never holds.
+  Vec2 update(const LearnedModel& model, const Vec2& q, const Vec2& dq, const Vec2& ddq_raw, const Vec2& tau_actual,
+              const Vec2& dq_desired, const Vec2& ddq_desired) noexcept;
   Vec2 update(const LearnedModel& model, const Vec2& q, const Vec2& dq, const Vec2& ddq_raw,
-              const Vec2& tau_actual) noexcept;
+              const Vec2& tau_actual) noexcept {
+    return update(model, q, dq, ddq_raw, tau_actual, Vec2::Zero(), Vec2::Zero());
+  }
 
   const Vec2& filteredAcceleration() const { return ddq_filtered_; }
   const Vec2& rawResidual() const { return residual_raw_; }
   const SosCoefficients& coefficients() const { return coefficients_; }
+  bool holding(int joint) const { return hold_cycles_[joint] > 0 && hold_cycles_[joint] <= max_hold_cycles_; }
 
  private:
   SosCoefficients coefficients_;
   SosFilter accel_filter_[kJoints];
   SosFilter residual_filter_[kJoints];
+  ReversalHoldSettings hold_;
+  long max_hold_cycles_ = 0;
+  long hold_cycles_[kJoints] = {0, 0};  // cycles into the current hold, 0 = not holding
   Vec2 ddq_filtered_ = Vec2::Zero();
   Vec2 residual_raw_ = Vec2::Zero();
+  Vec2 output_ = Vec2::Zero();  // last filter output, the held input
   bool started_ = false;
 };
 

@@ -87,6 +87,7 @@ struct EstimatorSettings {
   EstimatorKind shadow = EstimatorKind::kMomentum;   // computed, logged and scored beside it
   EllipticSpec filter;                               // SPEC 6 step 2, designed for run.rate_hz
   MomentumObserverSettings momentum;
+  ReversalHoldSettings reversal_hold;                // residual estimator only
   PostprocessSettings post;
   ForceReference reference = ForceReference::kSimTruth;  // what the estimate is scored against
   double score_rate_hz = 1000.0;
