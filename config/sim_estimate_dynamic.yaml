@@ -94,6 +94,10 @@ estimator:                          # SPEC 6 (docs/config.md)
   # config/sim_estimate_hardware_like.yaml for where they matter).
   threshold: {enabled: false, velocity_band_rad_s: [0.01, 0.02], torque_nm: [2.0, 1.0]}
   low_velocity_average: {enabled: false, velocity_rad_s: 0.01, window_s: 1.0}
+  # Off on the idealised arm (no stiction, 0.25 N m friction): on, the main estimate's RMS is
+  # 0.246 / 0.262 / 0.230 N instead of 0.245 / 0.259 / 0.226 N (max the same). It is for the
+  # rig-like arm (config/sim_rig_estimate_dynamic.yaml).
+  reversal_hold: {enabled: false, velocity_rad_s: [0.006, 0.003], min_acceleration_rad_s2: 0.005, max_s: 0.5}
   force_deadband_n: 0
   reference: sim_truth              # scored against the true push, projected by (3-6)
   score_rate_hz: 1000

@@ -89,6 +89,10 @@ estimator:                          # SPEC 6 (docs/config.md)
   momentum: {gain_per_s: [150, 150], velocity_cutoff_hz: 100, filter_torque: true}   # 1/K_O = 6.7 ms
   threshold: {enabled: false, velocity_band_rad_s: [0.01, 0.02], torque_nm: [2.0, 1.0]}
   low_velocity_average: {enabled: false, velocity_rad_s: 0.01, window_s: 1.0}
+  # Off: config/sim_rig_estimate_dynamic.yaml's reversal hold (max error 16.4 -> 4.4 N there)
+  # would engage here only at the ends of the move_to phases (dq_d = 0 in the hold); on, the
+  # deflection error is -11.97 % instead of -12.07 %, the no-push drift 0.87 instead of 0.77 mm.
+  reversal_hold: {enabled: false, velocity_rad_s: [0.006, 0.003], min_acceleration_rad_s2: 0.005, max_s: 0.5}
   force_deadband_n: 0
   reference: sim_truth              # scored against the true push, projected by (3-6)
   score_rate_hz: 1000

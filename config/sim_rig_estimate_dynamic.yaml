@@ -90,6 +90,16 @@ estimator:                          # SPEC 6 (docs/config.md)
   momentum: {gain_per_s: [150, 150], velocity_cutoff_hz: 100, filter_torque: true}   # 1/K_O = 6.7 ms
   threshold: {enabled: false, velocity_band_rad_s: [0.01, 0.02], torque_nm: [2.0, 1.0]}
   low_velocity_average: {enabled: false, velocity_rad_s: 0.01, window_s: 1.0}
+  # Reversal hold of the residual (docs/config.md section 10): while dq_d passes through zero
+  # (|dq_d| < 0.006 rad/s approaching, < 0.003 leaving: about two and one encoder counts per
+  # cycle; |ddq_d| >= 0.005 rad/s^2), the residual filter is fed its own last output. There
+  # the arm creeps and sticks, the learned Coulomb step flickers on the quantised dq and the
+  # stiction is set-valued: (3-4) cannot separate it from an external torque. Measured on
+  # this config, main estimator: off RMS 1.02 / 1.22 / 1.25 N, max 10.18 / 13.76 / 16.40 N,
+  # zero-force RMS 1.08 / 1.40 / 1.46 N; on 0.86 / 0.81 / 0.84 N, 4.21 / 3.72 / 4.41 N,
+  # 0.83 / 0.74 / 0.83 N (delay 18.1 -> 18.9 ms). Symmetric [0.003, 0.003]: max 4.34 / 5.31 /
+  # 7.65 N; [0.004, 0.004]: 4.12 / 4.16 / 6.90 N.
+  reversal_hold: {enabled: true, velocity_rad_s: [0.006, 0.003], min_acceleration_rad_s2: 0.005, max_s: 0.5}
   force_deadband_n: 0
   reference: sim_truth              # scored against the true push, projected by (3-6)
   score_rate_hz: 1000

@@ -88,6 +88,10 @@ estimator:                          # SPEC 6 (docs/config.md)
   momentum: {gain_per_s: [150, 150], velocity_cutoff_hz: 100, filter_torque: true}   # 1/K_O = 6.7 ms
   threshold: {enabled: false, velocity_band_rad_s: [0.01, 0.02], torque_nm: [2.0, 1.0]}
   low_velocity_average: {enabled: false, velocity_rad_s: 0.01, window_s: 1.0}
+  # As config/sim_rig_estimate_dynamic.yaml (where it takes the max error from 16.4 to 4.4 N);
+  # dq_d = 0 in the scored hold, so it engages only at the ends of the move_to phases: the
+  # numbers are the same on and off (RMS 0.367 / 0.634 / 0.490 N, max 2.56 / 4.54 / 3.42 N).
+  reversal_hold: {enabled: true, velocity_rad_s: [0.006, 0.003], min_acceleration_rad_s2: 0.005, max_s: 0.5}
   force_deadband_n: 0
   reference: sim_truth              # scored against the true push, projected by (3-6)
   score_rate_hz: 1000

@@ -48,6 +48,102 @@ TEST(ResidualEstimator, RecoversAConstantForceOnAKnownModel) {
   EXPECT_LT((out.force_n - f).norm(), 1e-6);
 }
 
+TEST(ReversalHold, WindowIsAsymmetricAndNeedsAnAcceleration) {
+  ReversalHoldSettings s;  // [0.006, 0.003] rad/s, 0.005 rad/s^2
+  EXPECT_FALSE(inReversalWindow(s, 0.001, -0.04));  // off by default
+  s.enabled = true;
+  // Approaching (speed falling): inside below 0.006 rad/s.
+  EXPECT_TRUE(inReversalWindow(s, 0.0055, -0.04));
+  EXPECT_TRUE(inReversalWindow(s, -0.0055, 0.04));
+  EXPECT_FALSE(inReversalWindow(s, 0.0065, -0.04));
+  // Leaving (speed rising): inside only below 0.003 rad/s.
+  EXPECT_TRUE(inReversalWindow(s, -0.0025, -0.04));
+  EXPECT_FALSE(inReversalWindow(s, -0.0035, -0.04));
+  EXPECT_FALSE(inReversalWindow(s, 0.0035, 0.04));
+  // A rest (no acceleration) or a slow drift is no reversal.
+  EXPECT_FALSE(inReversalWindow(s, 0.0, 0.0));
+  EXPECT_FALSE(inReversalWindow(s, 0.001, -0.004));
+}
+
+// (4-9)-like reversal at t_r = 1 s with ddq_d = 0.04 rad/s^2 (the window is 0.15 s before
+// and 0.075 s after it), a constant external torque, and the error a flipping Coulomb step
+// puts into the residual inside the window: the raw residual reads 7 N m too low before
+// the reversal and 7 N m too high after it (Figure: the learned step flips on the quantised
+// dq while stiction holds the arm). Returns the worst |tau_hat - tau_ext| over 0.5..2 s and
+// the estimate at 2.5 s, 0.5 s after the external torque has stepped at t = 2 s.
+struct ReversalRun {
+  double worst_nm = 0.0;
+  double final_nm = 0.0;
+};
+
+ReversalRun runReversal(const ReversalHoldSettings& hold) {
+  const AdaptiveController c = knownModel();
+  const LearnedModel model{&c};
+  const Vec2 q(0.0, -M_PI);
+  const Vec2 tau_ext(3.0, -2.0);
+  ResidualEstimator est;
+  EXPECT_TRUE(est.configure(EllipticSpec{}, kRate, hold));
+  ReversalRun out;
+  const double accel = 0.04, t_r = 1.0;
+  for (int n = 0; n < 7500; ++n) {
+    const double t = n / kRate;
+    const Vec2 dq_d = Vec2::Constant(accel * (t - t_r));
+    const Vec2 ddq_d = Vec2::Constant(accel);
+    const Vec2 ext = t < 2.0 ? tau_ext : Vec2(-4.0, 1.0);
+    double spurious = 0.0;
+    if (std::abs(dq_d[0]) < 0.006 && t < t_r) spurious = -7.0;
+    if (std::abs(dq_d[0]) < 0.003 && t >= t_r) spurious = 7.0;
+    // Holding still: tau_actual = g - tau_ext; the residual g - tau_actual = tau_ext (+ error).
+    const Vec2 tau = gravityTorque(nominalParameters(), q) - ext - Vec2::Constant(spurious);
+    const Vec2 r = est.update(model, q, Vec2::Zero(), Vec2::Zero(), tau, dq_d, ddq_d);
+    if (t >= 0.5 && t < 2.0) out.worst_nm = std::max(out.worst_nm, (r - tau_ext).cwiseAbs().maxCoeff());
+    if (n == 7499) out.final_nm = r[0];
+  }
+  return out;
+}
+
+TEST(ReversalHold, KeepsThePreReversalEstimateThroughTheWindowAndResumesAfterIt) {
+  ReversalHoldSettings hold;
+  const ReversalRun off = runReversal(hold);
+  hold.enabled = true;
+  const ReversalRun on = runReversal(hold);
+  EXPECT_GT(off.worst_nm, 5.0);   // the flip reaches the estimate almost whole
+  EXPECT_LT(on.worst_nm, 1e-9);   // held: the filter only ever saw tau_ext
+  EXPECT_NEAR(on.final_nm, -4.0, 1e-3);  // and it follows a later step again
+}
+
+TEST(ReversalHold, EndsAfterMaxSAndNeverHoldsAtRest) {
+  const AdaptiveController c = knownModel();
+  const LearnedModel model{&c};
+  const Vec2 q(0.0, -M_PI);
+  ReversalHoldSettings hold;
+  hold.enabled = true;
+  hold.max_s = 0.2;
+  for (const double accel : {0.0, 0.04}) {
+    // dq_d = 0 throughout: a rest (accel 0) or a window that never ends (accel > 0, which a
+    // trajectory cannot do for long; max_s bounds it). A 5 N m step at 0.1 s.
+    ResidualEstimator est;
+    ASSERT_TRUE(est.configure(EllipticSpec{}, kRate, hold));
+    Vec2 r = Vec2::Zero();
+    for (int n = 0; n < 3000; ++n) {
+      const double ext = n >= 300 ? 5.0 : 0.0;
+      const Vec2 tau = gravityTorque(nominalParameters(), q) - Vec2::Constant(ext);
+      r = est.update(model, q, Vec2::Zero(), Vec2::Zero(), tau, Vec2::Zero(), Vec2::Constant(accel));
+      if (n == 599) {  // 0.2 s: still held only inside a window
+        if (accel > 0.0) {
+          EXPECT_TRUE(est.holding(0));
+          EXPECT_LT(std::abs(r[0]), 1e-9);
+        } else {
+          EXPECT_FALSE(est.holding(0));
+          EXPECT_NEAR(r[0], 5.0, 0.15);  // followed the step (the filter rings 2 % 0.1 s after it)
+        }
+      }
+    }
+    EXPECT_FALSE(est.holding(0));
+    EXPECT_NEAR(r[0], 5.0, 1e-3) << "accel " << accel;
+  }
+}
+
 TEST(MomentumObserver, RecoversAConstantForceWithItsTimeConstant) {
   const AdaptiveController c = knownModel();
   const LearnedModel model{&c};

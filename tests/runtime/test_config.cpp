@@ -108,6 +108,28 @@ TEST(Config, SetOverridesAreValidatedLikeTheFile) {
   EXPECT_NE(err.find("expected dotted.key=value"), std::string::npos) << err;
 }
 
+TEST(Config, ReversalHoldIsReadAndValidated) {
+  LoadedConfig loaded;
+  loadConfig(sourcePath("config/sim_rig_estimate_dynamic.yaml"), {}, &loaded);
+  const ReversalHoldSettings& h = loaded.config.estimator.reversal_hold;
+  EXPECT_TRUE(h.enabled);
+  EXPECT_EQ(h.approach_velocity_rad_s, 0.006);
+  EXPECT_EQ(h.leave_velocity_rad_s, 0.003);
+  EXPECT_EQ(h.min_acceleration_rad_s2, 0.005);
+  EXPECT_EQ(h.max_s, 0.5);
+  LoadedConfig idealised;
+  loadConfig(sourcePath("config/sim_train.yaml"), {}, &idealised);
+  EXPECT_FALSE(idealised.config.estimator.reversal_hold.enabled);  // the default
+  TempDir dir;
+  const std::string text = test::readFile(sourcePath("config/sim_rig_estimate_dynamic.yaml"));
+  std::string err = loadError(dir, text, {"estimator.reversal_hold.velocity_rad_s=[0.006]"});
+  EXPECT_NE(err.find("estimator.reversal_hold.velocity_rad_s: expected 2 numbers, got 1"), std::string::npos) << err;
+  err = loadError(dir, text, {"estimator.reversal_hold.velocity_rad_s=[0.006, 0]"});
+  EXPECT_NE(err.find("estimator.reversal_hold.velocity_rad_s: value 0 out of range"), std::string::npos) << err;
+  err = loadError(dir, text, {"estimator.reversal_hold.max_s=0"});
+  EXPECT_NE(err.find("estimator.reversal_hold.max_s: value 0 out of range"), std::string::npos) << err;
+}
+
 TEST(Config, DefaultsAreFilledAndRecorded) {
   TempDir dir;
   const std::string path = dir / "min.yaml";

@@ -31,7 +31,7 @@ TEST(ControlCycle, StepAllocatesNothing) {
   loadConfig(std::string(ARMD_SOURCE_DIR) + "/config/sim_estimate_dynamic.yaml",
              {"trajectory.phases.1.duration_s=100", "run.control_log_rate_hz=3000", "run.params_log_period_s=0.5",
               "estimator.threshold.enabled=true", "estimator.low_velocity_average.enabled=true",
-              "estimator.force_deadband_n=2", "sim.external_force.pushes.0.start_s=110",
+              "estimator.force_deadband_n=2", "estimator.reversal_hold.enabled=true", "sim.external_force.pushes.0.start_s=110",
               "compliance.enabled=true", "compliance.source=estimate", "controller.hinge.enabled=true",
               "controller.hinge.coulomb_step=true", "trajectory.phases.3.validate=true",
               // a late sample within the hard limit: the deadline bookkeeping's miss path
