@@ -74,7 +74,8 @@ Vec2 ResidualEstimator::update(const LearnedModel& model, const Vec2& q, const V
   if (!started_) reset(residual_raw_);
   for (int i = 0; i < kJoints; ++i) {
     // Through a reversal the filter is fed its own last output (ReversalHoldSettings); a
-    // window that outlasts max_s is a rest, and the raw residual resumes.
+    // window that outlasts max_s is a rest, and the raw residual resumes. Fed back so, the
+    // default design has one pole at z = 1 (the held value) and the rest inside |z| < 0.995.
     const bool window = inReversalWindow(hold_, dq_desired[i], ddq_desired[i]);
     hold_cycles_[i] = window ? hold_cycles_[i] + 1 : 0;
     const bool hold = window && hold_cycles_[i] <= max_hold_cycles_;

@@ -23,7 +23,8 @@ bool ControlCycle::configure(std::string* error) {
   const EstimatorSettings& est = config_.estimator;
   if (est.enabled) {
     if (!residual_.configure(est.filter, rate, est.reversal_hold)) {
-      *error = "estimator.filter: no elliptic filter with these numbers at run.rate_hz";
+      *error = "estimator.filter: no elliptic filter with these numbers at run.rate_hz (or estimator.reversal_hold "
+               "out of range)";
       return false;
     }
     if (!momentum_.configure(est.momentum, rate)) {
