@@ -1,5 +1,8 @@
 #include "armd/core/adaptive_controller.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "armd/core/arm_model.hpp"
 
 namespace armd {
@@ -8,6 +11,15 @@ double deadzone(double s, double phi) noexcept {
   const double x = s / phi;
   const double sat = x >= 1.0 ? 1.0 : (x <= -1.0 ? -1.0 : x);
   return s - phi * sat;
+}
+
+Vec2 AdaptiveController::ditherTorque(double t_s) const noexcept {
+  const DitherSettings& d = settings_.dither;
+  Vec2 amplitude = d.amplitude_nm;
+  for (int i = 0; i < kJoints; ++i) {
+    amplitude[i] += d.hinge_fraction * std::max(std::abs(hinge_[i].positive()), std::abs(hinge_[i].negative()));
+  }
+  return amplitude * std::sin(2.0 * M_PI * d.frequency_hz * t_s);
 }
 
 bool AdaptiveController::configure(const ControllerSettings& settings) {

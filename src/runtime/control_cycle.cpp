@@ -299,12 +299,7 @@ CycleStatus ControlCycle::stepOnce() noexcept {
   const bool dithered_phase = phase.type == PhaseType::kHold || (dither.moving && phase.type == PhaseType::kSinusoids);
   if (dithered_phase && mode == ControlMode::kTest && !adapting &&
       (dither.amplitude_nm.maxCoeff() > 0.0 || dither.hinge_fraction > 0.0)) {
-    Vec2 amplitude = dither.amplitude_nm;
-    for (int i = 0; i < kJoints; ++i) {
-      const HingeFriction& h = controller_.hinge(i);
-      amplitude[i] += dither.hinge_fraction * std::max(std::abs(h.positive()), std::abs(h.negative()));
-    }
-    out.torque_nm += amplitude * std::sin(2.0 * M_PI * dither.frequency_hz * t_s_);
+    out.torque_nm += controller_.ditherTorque(t_s_);
   }
   rec.phase = phase_;
   rec.adapting = adapting ? 1 : 0;

@@ -93,6 +93,11 @@ class AdaptiveController {
   // Learned friction f_hat(dq) + f_hinge(dq) of one joint [N m].
   double learnedFriction(int joint, double velocity_rad_s) const noexcept;
 
+  // The dither torque at time t_s [N m]: (amplitude_nm + hinge_fraction * learned Coulomb
+  // step) sin(2 pi f t) per joint (DitherSettings). Whether a phase is dithered is the
+  // control cycle's call.
+  Vec2 ditherTorque(double t_s) const noexcept;
+
   // The frozen learned model's torque along a desired motion, without feedback:
   // Y(q_d, dq_d, ddq_d) a_hat + f_hat(dq_d) + f_hinge(dq_d) [N m] ((A-17) with (2-48)'s friction).
   Vec2 modelTorque(const DesiredState& desired) const noexcept;
