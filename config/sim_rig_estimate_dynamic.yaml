@@ -87,17 +87,24 @@ estimator:                          # SPEC 6 (docs/config.md)
   main: residual                    # the thesis's estimator feeds the controller ...
   shadow: momentum                  # ... the momentum observer runs beside it
   filter: {order: 5, passband_ripple_db: 0.01, stopband_attenuation_db: 40, cutoff_hz: 20}
-  momentum: {gain_per_s: [150, 150], velocity_cutoff_hz: 100, filter_torque: true, reversal_ramp_rad_s: 0.002}   # 1/K_O = 6.7 ms
-  # reversal_ramp_rad_s: the learned Coulomb step ramps over |dq_f| < 0.002 rad/s (the hinge band) in the
-  # observer instead of stepping there. Measured (docs/config.md, section 5): stationary RMS 0.34 / 0.60 /
-  # 0.46 -> 0.30 / 0.52 / 0.40 N, delay 29.6 -> 19.0 ms; dynamic RMS 1.39 / 1.85 / 1.93 -> 1.10 / 1.17 /
-  # 1.28 N, max 18 / 25 / 29 -> 6.2 / 7.5 / 9.1 N. 0.001 (the plant's smoothing velocity, which the
-  # controller cannot learn) gives a stationary delay of 8.6 ms.
+  momentum: {gain_per_s: [150, 150], velocity_cutoff_hz: 100, filter_torque: true}   # 1/K_O = 6.7 ms
+  # The observer here (docs/config.md, section 5), each step measured on this config:
+  #   the last stop (ramp 0.002, f_hat of the filtered dq, torque as sampled, no hold):
+  #     RMS 1.09 / 1.18 / 1.29 N, max 5.9 / 7.5 / 9.1 N, delay 12.3 ms;
+  #   align_torque (the torque through the velocity estimator's filter, the default now):
+  #     100-500 Hz error power 13 -> 0 %; with friction_velocity: measured (f_hat of dq, then
+  #     low-passed, the default now): 0.93 / 1.01 / 1.07 N, 6.5 / 9.0 / 10.8 N, 10.8 ms;
+  #   the reversal hold below (estimator.momentum.reversal_hold, on by default) with the ramp
+  #     at 0.002: 0.87 / 0.83 / 0.90 N, 11.2 ms; ramp 0 (as here): 0.83 / 0.76 / 0.84 N,
+  #     max 4.3 / 3.5 / 5.3 N, 9.7 ms. Without the hold, ramp 0: 0.98 / 1.18 / 1.21 N.
+  #   Stick-slip chatter at a few counts per cycle swings dq between ~0 and twice its mean:
+  #   the ramp then lowers the friction the observer assumes below what acts.
   threshold: {enabled: false, velocity_band_rad_s: [0.01, 0.02], torque_nm: [2.0, 1.0]}
   low_velocity_average: {enabled: false, velocity_rad_s: 0.01, window_s: 1.0}
-  # Reversal hold of the residual (docs/config.md section 10): while dq_d passes through zero
+  # Reversal hold of the residual and the observer (docs/config.md section 10): while dq_d passes through zero
   # (|dq_d| < 0.006 rad/s approaching, < 0.003 leaving: about two and one encoder counts per
-  # cycle; |ddq_d| >= 0.005 rad/s^2), the residual filter is fed its own last output. There
+  # cycle; |ddq_d| >= 0.005 rad/s^2), the residual filter is fed its own last output (and the
+  # observer keeps its r, estimator.momentum.reversal_hold). There
   # the arm creeps and sticks, the learned Coulomb step flickers on the quantised dq and the
   # stiction is set-valued: (3-4) cannot separate it from an external torque. Measured on
   # this config, main estimator: off RMS 1.02 / 1.22 / 1.25 N, max 10.18 / 13.76 / 16.40 N,

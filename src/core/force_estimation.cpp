@@ -84,26 +84,46 @@ Vec2 ResidualEstimator::update(const LearnedModel& model, const Vec2& q, const V
   return output_;
 }
 
-bool MomentumObserver::configure(const MomentumObserverSettings& settings, double rate_hz) {
+bool MomentumObserver::configure(const MomentumObserverSettings& settings, double rate_hz,
+                                 const ReversalHoldSettings& hold) {
   if (!(settings.gain_per_s.minCoeff() > 0.0) || !(settings.velocity_cutoff_hz > 0.0) ||
-      !(settings.velocity_cutoff_hz < 0.5 * rate_hz) || settings.gain_per_s.maxCoeff() / rate_hz >= 1.0) {
+      !(settings.velocity_cutoff_hz < 0.5 * rate_hz) || settings.gain_per_s.maxCoeff() / rate_hz >= 1.0 ||
+      !(settings.velocity_smoothing >= 0.0 && settings.velocity_smoothing < 1.0)) {
+    return false;
+  }
+  if (hold.enabled && !(hold.approach_velocity_rad_s > 0.0 && hold.leave_velocity_rad_s > 0.0 &&
+                       hold.min_acceleration_rad_s2 >= 0.0 && hold.max_s > 0.0)) {
     return false;
   }
   settings_ = settings;
+  hold_ = hold;
+  hold_.enabled = hold.enabled && settings.reversal_hold;
+  max_hold_cycles_ = static_cast<long>(std::llround(hold.max_s * rate_hz));
+  // The hold outlasts its window by twice the low-pass's group delay, 2 sqrt(2) / w_c
+  // (4.5 ms at 100 Hz): until then the filtered torque still carries the window's torque.
+  hold_tail_cycles_ =
+      static_cast<long>(std::ceil(2.0 * std::sqrt(2.0) / (2.0 * M_PI * settings.velocity_cutoff_hz) * rate_hz));
   for (int i = 0; i < kJoints; ++i) {
     velocity_filter_[i].configure(butterworth2(settings.velocity_cutoff_hz, rate_hz));
     torque_filter_[i].configure(butterworth2(settings.velocity_cutoff_hz, rate_hz));
+    friction_filter_[i].configure(butterworth2(settings.velocity_cutoff_hz, rate_hz));
   }
   started_ = false;
   return true;
 }
 
 void MomentumObserver::reset(const LearnedModel& model, const Vec2& q, const Vec2& dq) noexcept {
-  for (int i = 0; i < kJoints; ++i) velocity_filter_[i].reset(dq[i]);
+  const Vec2 f = friction(model, dq);
+  for (int i = 0; i < kJoints; ++i) {
+    velocity_filter_[i].reset(dq[i]);
+    friction_filter_[i].reset(f[i]);
+  }
   torque_reset_pending_ = true;
   p0_ = inertiaMatrix(model.aHat(), q) * dq;
   integral_.setZero();
   r_.setZero();
+  hold_cycles_[0] = hold_cycles_[1] = 0;
+  tail_left_[0] = tail_left_[1] = 0;
   started_ = true;
 }
 
@@ -122,28 +142,54 @@ Vec2 MomentumObserver::friction(const LearnedModel& model, const Vec2& v) const 
 }
 
 Vec2 MomentumObserver::update(const LearnedModel& model, const Vec2& q, const Vec2& dq, const Vec2& tau_actual,
-                              const Vec2& dt_s) noexcept {
+                              const Vec2& dt_s, const Vec2& dq_desired, const Vec2& ddq_desired) noexcept {
   if (!started_) reset(model, q, dq);
-  Vec2 dq_f;
-  for (int i = 0; i < kJoints; ++i) dq_f[i] = velocity_filter_[i].filter(dq[i]);
-  // The applied torque passes the same low-pass as dq, so that the integral of beta and
-  // the momentum H dq_f see the same lag: otherwise every torque ripple the filtered
-  // momentum cannot follow yet (chatter under the one-cycle command delay) shows up in r.
-  Vec2 tau_f = tau_actual;
-  if (settings_.filter_torque) {
-    for (int i = 0; i < kJoints; ++i) {
-      if (torque_reset_pending_) torque_filter_[i].reset(tau_actual[i]);
-      tau_f[i] = torque_filter_[i].filter(tau_actual[i]);
+  if (torque_reset_pending_) tau_previous_ = tau_smoothed_ = tau_actual;
+  Vec2 tau = tau_actual;
+  if (settings_.align_torque) {  // the velocity estimator's filter (MomentumObserverSettings::align_torque)
+    const double alpha = settings_.velocity_smoothing;
+    tau_smoothed_ = alpha * tau_smoothed_ + (1.0 - alpha) * 0.5 * (tau_actual + tau_previous_);
+    tau_previous_ = tau_actual;
+    tau = tau_smoothed_;
+  }
+  // dq and the torque pass the same low-pass, so that the integral of beta and the
+  // momentum H dq_f see the same lag: otherwise every torque ripple the filtered momentum
+  // cannot follow yet (chatter under the one-cycle command delay) shows up in r.
+  const bool measured_friction = settings_.friction_velocity == FrictionVelocity::kMeasured;
+  const Vec2 f_measured = measured_friction ? friction(model, dq) : Vec2::Zero();
+  Vec2 dq_f, f, tau_f = tau;
+  for (int i = 0; i < kJoints; ++i) {
+    dq_f[i] = velocity_filter_[i].filter(dq[i]);
+    if (measured_friction) f[i] = friction_filter_[i].filter(f_measured[i]);  // the same low-pass
+    if (settings_.filter_torque) {
+      if (torque_reset_pending_) torque_filter_[i].reset(tau[i]);
+      tau_f[i] = torque_filter_[i].filter(tau[i]);
     }
   }
+  if (!measured_friction) f = friction(model, dq_f);
   torque_reset_pending_ = false;
   const Vec9& a = model.aHat();
   const Vec2 p = inertiaMatrix(a, q) * dq_f;
   const Mat22 c = coriolisMatrixChristoffel(a, q, dq_f);
   // beta = tau + C^T dq - g - f: dp/dt = beta + tau_ext.
-  const Vec2 beta = tau_f + c.transpose() * dq_f - gravityTorque(a, q) - friction(model, dq_f);
-  integral_ += dt_s.cwiseProduct(beta + r_);
-  r_ = settings_.gain_per_s.cwiseProduct(p - p0_ - integral_);
+  const Vec2 beta = tau_f + c.transpose() * dq_f - gravityTorque(a, q) - f;
+  for (int i = 0; i < kJoints; ++i) {
+    const bool window = inReversalWindow(hold_, dq_desired[i], ddq_desired[i]);
+    if (window) {
+      ++hold_cycles_[i];
+      tail_left_[i] = hold_cycles_[i] <= max_hold_cycles_ ? hold_tail_cycles_ : 0;
+    } else {
+      hold_cycles_[i] = 0;
+      if (tail_left_[i] > 0) --tail_left_[i];
+    }
+    if ((window && hold_cycles_[i] <= max_hold_cycles_) || (!window && tail_left_[i] > 0)) {
+      // Held: r stays, and the integral is what it would be had tau_ext been r all along.
+      integral_[i] = p[i] - p0_[i] - r_[i] / settings_.gain_per_s[i];
+    } else {
+      integral_[i] += dt_s[i] * (beta[i] + r_[i]);
+      r_[i] = settings_.gain_per_s[i] * (p[i] - p0_[i] - integral_[i]);
+    }
+  }
   return r_;
 }
 

@@ -253,6 +253,13 @@ void readEstimator(const YamlSection& s, double rate_hz, EstimatorSettings* e) {
                                             Range{0.0, 0.45 * rate_hz, true});
   e->momentum.filter_torque = m.boolean("filter_torque", e->momentum.filter_torque);
   e->momentum.reversal_ramp_rad_s = m.number("reversal_ramp_rad_s", e->momentum.reversal_ramp_rad_s, Range::between(0.0, 1.0));
+  e->momentum.align_torque = m.boolean("align_torque", e->momentum.align_torque);
+  e->momentum.reversal_hold = m.boolean("reversal_hold", e->momentum.reversal_hold);
+  e->momentum.friction_velocity =
+      m.choice("friction_velocity", e->momentum.friction_velocity == FrictionVelocity::kMeasured ? "measured" : "filtered",
+               {"measured", "filtered"}) == "measured"
+          ? FrictionVelocity::kMeasured
+          : FrictionVelocity::kFiltered;
   m.finish();
   const YamlSection rh = s.section("reversal_hold");
   ReversalHoldSettings& hold = e->reversal_hold;

@@ -27,7 +27,9 @@ bool ControlCycle::configure(std::string* error) {
                "out of range)";
       return false;
     }
-    if (!momentum_.configure(est.momentum, rate)) {
+    MomentumObserverSettings momentum = est.momentum;
+    momentum.velocity_smoothing = config_.state.velocity_smoothing;  // align_torque matches the dq it is given
+    if (!momentum_.configure(momentum, rate, est.reversal_hold)) {
       *error = "estimator.momentum: gain or velocity cut-off out of range for run.rate_hz";
       return false;
     }
@@ -398,7 +400,7 @@ bool ControlCycle::estimateForce(const RawInputs& in, const Vec2& tau_meas, cons
   const LearnedModel model{&controller_};
   tau_residual_ = residual_.update(model, estimator_.q(), estimator_.dq(), estimator_.ddqRaw(), tau_meas, desired.dq,
                                   desired.ddq);
-  tau_momentum_ = momentum_.update(model, estimator_.q(), estimator_.dq(), tau_meas, dt);
+  tau_momentum_ = momentum_.update(model, estimator_.q(), estimator_.dq(), tau_meas, dt, desired.dq, desired.ddq);
   auto pick = [&](EstimatorKind kind) { return kind == EstimatorKind::kResidual ? tau_residual_ : tau_momentum_; };
   stages_main_ = post_main_.update(pick(est.main), desired.dq, j);
   f_main_ = stages_main_.force_n;

@@ -7,6 +7,7 @@
 #include "armd/core/arm_model.hpp"
 #include "armd/core/force_estimation.hpp"
 #include "armd/core/fts_processing.hpp"
+#include "armd/core/joint_state_estimator.hpp"
 #include "armd/core/kinematics.hpp"
 
 namespace armd {
@@ -76,13 +77,18 @@ struct ReversalRun {
   double final_nm = 0.0;
 };
 
-ReversalRun runReversal(const ReversalHoldSettings& hold) {
+enum class Estimator { kResidual, kMomentum };
+
+ReversalRun runReversal(const ReversalHoldSettings& hold, Estimator which = Estimator::kResidual) {
   const AdaptiveController c = knownModel();
   const LearnedModel model{&c};
   const Vec2 q(0.0, -M_PI);
   const Vec2 tau_ext(3.0, -2.0);
   ResidualEstimator est;
   EXPECT_TRUE(est.configure(EllipticSpec{}, kRate, hold));
+  MomentumObserver obs;
+  EXPECT_TRUE(obs.configure(MomentumObserverSettings{}, kRate, hold));
+  const Vec2 dt = Vec2::Constant(1.0 / kRate);
   ReversalRun out;
   const double accel = 0.04, t_r = 1.0;
   for (int n = 0; n < 7500; ++n) {
@@ -95,7 +101,8 @@ ReversalRun runReversal(const ReversalHoldSettings& hold) {
     if (std::abs(dq_d[0]) < 0.003 && t >= t_r) spurious = 7.0;
     // Holding still: tau_actual = g - tau_ext; the residual g - tau_actual = tau_ext (+ error).
     const Vec2 tau = gravityTorque(nominalParameters(), q) - ext - Vec2::Constant(spurious);
-    const Vec2 r = est.update(model, q, Vec2::Zero(), Vec2::Zero(), tau, dq_d, ddq_d);
+    const Vec2 r = which == Estimator::kResidual ? est.update(model, q, Vec2::Zero(), Vec2::Zero(), tau, dq_d, ddq_d)
+                                                 : obs.update(model, q, Vec2::Zero(), tau, dt, dq_d, ddq_d);
     if (t >= 0.5 && t < 2.0) out.worst_nm = std::max(out.worst_nm, (r - tau_ext).cwiseAbs().maxCoeff());
     if (n == 7499) out.final_nm = r[0];
   }
@@ -110,6 +117,21 @@ TEST(ReversalHold, KeepsThePreReversalEstimateThroughTheWindowAndResumesAfterIt)
   EXPECT_GT(off.worst_nm, 5.0);   // the flip reaches the estimate almost whole
   EXPECT_LT(on.worst_nm, 1e-9);   // held: the filter only ever saw tau_ext
   EXPECT_NEAR(on.final_nm, -4.0, 1e-3);  // and it follows a later step again
+}
+
+// The observer through the same windows (and a 4.5 ms tail, while the low-pass still
+// carries the window's torque): r keeps tau_ext and its integral is re-anchored, so it
+// resumes without a transient and follows the later step at 1 / K_O.
+TEST(ReversalHold, HoldsTheMomentumObserverThroughTheSameWindow) {
+  ReversalHoldSettings hold;
+  const ReversalRun off = runReversal(hold, Estimator::kMomentum);
+  hold.enabled = true;
+  const ReversalRun on = runReversal(hold, Estimator::kMomentum);
+  EXPECT_GT(off.worst_nm, 5.0);  // K_O = 150/s follows the 0.15 s flip almost whole
+  // What the 100 Hz low-pass still passes of the flip after the hold's tail: 0.08 N m
+  // measured (1.9 N m with no tail).
+  EXPECT_LT(on.worst_nm, 0.15);
+  EXPECT_NEAR(on.final_nm, -4.0, 1e-3);
 }
 
 TEST(ReversalHold, EndsAfterMaxSAndNeverHoldsAtRest) {
@@ -205,6 +227,7 @@ double worstMomentumResidualUnderChatter(bool filter_torque) {
   MomentumObserver obs;
   MomentumObserverSettings s;  // K_O = 150/s, 100 Hz velocity cut-off
   s.filter_torque = filter_torque;
+  s.align_torque = false;  // dq here is the exact velocity at the sample, not a difference
   EXPECT_TRUE(obs.configure(s, kRate));
   Vec2 q(0.5, -2.0), dq(0.0, 0.0);
   const Vec2 dt = Vec2::Constant(1.0 / kRate);
@@ -229,6 +252,61 @@ TEST(MomentumObserver, TorqueChatterDoesNotLeakWhenTheTorqueIsFilteredLikeTheVel
   const double unfiltered = worstMomentumResidualUnderChatter(false);
   EXPECT_LT(filtered, 0.005);  // N m, against 3 N m of chatter
   EXPECT_GT(unfiltered, 0.05);  // the cause is the mismatch, not the model
+}
+
+// The runtime's case: the torque is held over each period (a DAC), and dq is the
+// JointStateEstimator's (backward difference of the sampled q, smoothed by alpha = 0.3).
+// Chatter at 150 Hz (what the rig-like arm's stiff test gains show at a few counts per
+// cycle) then leaks into r unless the torque passes the velocity
+// estimator's own filter first (align_torque); a constant external torque is still found.
+struct SampledRun {
+  double worst_nm = 0.0;  // max |r - tau_ext| after 0.2 s
+};
+
+SampledRun runSampledChatter(bool align_torque) {
+  const AdaptiveController c = knownModel();
+  const LearnedModel model{&c};
+  const Vec9 a = nominalParameters();
+  MomentumObserverSettings s;
+  s.align_torque = align_torque;
+  s.velocity_smoothing = 0.3;
+  MomentumObserver obs;
+  EXPECT_TRUE(obs.configure(s, kRate));
+  JointStateSettings js;
+  js.velocity_smoothing = 0.3;
+  JointStateEstimator joints;
+  joints.configure(js);
+  Vec2 q(0.5, -2.0), dq(0.0, 0.0);
+  const Vec2 tau_ext(1.5, -0.8);
+  const Vec2 dt = Vec2::Constant(1.0 / kRate);
+  joints.reset(q);
+  SampledRun out;
+  for (int n = 0; n < 6000; ++n) {
+    const double chatter_nm = 3.0 * std::sin(2.0 * M_PI * 150.0 * n / kRate);
+    // Gravity compensated, a slow swing, the chatter, and an external torque that pushes
+    // against a weak damping term so that the arm keeps moving.
+    const Vec2 tau = gravityTorque(a, q) + Vec2(0.4 * std::sin(n * 0.005) + chatter_nm, -0.5 * chatter_nm) - 2.0 * dq;
+    for (int k = 0; k < 20; ++k) {  // semi-implicit Euler at 60 kHz under the held torque
+      const Vec2 ddq =
+          inertiaMatrix(a, q).inverse() * (tau + tau_ext - coriolisTorque(a, q, dq) - gravityTorque(a, q));
+      dq += ddq / (20 * kRate);
+      q += dq / (20 * kRate);
+    }
+    joints.update(q, dt);  // sampled at the end of the period the torque was held over
+    const Vec2 r = obs.update(model, joints.q(), joints.dq(), tau, dt);
+    if (n > 600) out.worst_nm = std::max(out.worst_nm, (r - tau_ext).cwiseAbs().maxCoeff());
+  }
+  return out;
+}
+
+TEST(MomentumObserver, HeldTorqueAgainstDifferencedVelocityIsAlignedSampleForSample) {
+  const SampledRun aligned = runSampledChatter(true);
+  const SampledRun sampled = runSampledChatter(false);
+  // N m, against 3 N m of chatter and 1.5 N m of tau_ext. Measured 0.005 and 0.058: what
+  // is left aligned is the gravity and Coriolis terms of q, dq sampled at the period's end.
+  EXPECT_LT(aligned.worst_nm, 0.01) << aligned.worst_nm;
+  EXPECT_GT(sampled.worst_nm, 0.04) << sampled.worst_nm;  // the half-period and alpha lags alignment removes
+  EXPECT_GT(sampled.worst_nm, 5.0 * aligned.worst_nm);
 }
 
 // A joint creeping at a constant sub-band velocity with no motor torque beyond gravity:

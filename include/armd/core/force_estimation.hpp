@@ -10,9 +10,12 @@
 //                       velocity reversal of the desired motion (ReversalHoldSettings).
 //   MomentumObserver    generalized momentum p = H(q) dq (De Luca & Mattone 2003):
 //                       r = K_O (p - p(0) - integral(tau_actual + C^T dq - g - f_hat + r) dt),
-//                       dr/dt = K_O (tau_ext - r); no acceleration needed. dq and (by
-//                       default) tau_actual pass the same low-pass, so p and the integral lag alike. C is built from
-//                       the inertia parameters so that dH/dt = C + C^T (SPEC 3).
+//                       dr/dt = K_O (tau_ext - r); no acceleration needed. dq, f_hat(dq)
+//                       and (by default) tau_actual pass the same low-pass, so p and the
+//                       integral lag alike; tau_actual first passes the velocity
+//                       estimator's own filter (align_torque). C is built from the inertia
+//                       parameters so that dH/dt = C + C^T (SPEC 3). Optionally held
+//                       through a velocity reversal like the residual.
 // Then, for either, EstimatePostprocessor: velocity-dependent threshold, low-velocity
 // moving average (5-11) on a ring buffer, f = (J^T)^+ tau (3-5) guarded near cos q2 = 0,
 // optional force deadband (Figure 5.8).
@@ -87,6 +90,14 @@ class ResidualEstimator {
   bool started_ = false;
 };
 
+// Where the observer takes its friction estimate f_hat.
+//   kMeasured: f_hat(dq), then the low-pass of dq_f. On a joint that stick-slips (the stiff
+//     test gains at a few counts per cycle) dq swings between about 0 and twice its mean
+//     and the friction acting is the mean of f(dq), not f of the mean dq.
+//   kFiltered: f_hat(dq_f). For a held joint under a dither, where dq is a one-count
+//     flicker and says nothing of the friction.
+enum class FrictionVelocity { kMeasured, kFiltered };
+
 struct MomentumObserverSettings {
   Vec2 gain_per_s = Vec2(150.0, 150.0);  // K_O: bandwidth of r, 1/K_O its time constant
   double velocity_cutoff_hz = 100.0;     // 2nd-order low-pass of dq for the momentum (encoder noise)
@@ -96,15 +107,36 @@ struct MomentumObserverSettings {
   // friction passes through zero as the position loop's torque reverses, and below the
   // band the count-quantised dq flickers across the step (docs/config.md, section 5).
   double reversal_ramp_rad_s = 0.0;
+  // The torque held over each period [k-1, k] against the velocity the JointStateEstimator
+  // makes of the encoder (backward difference, then dq = alpha dq_prev + (1 - alpha) diff):
+  // the difference of two such momenta is the two-period average of the torque, smoothed by
+  // the same alpha. So tau_actual first passes (tau_k + tau_k-1) / 2 and that alpha: p and
+  // the integral then match sample for sample, and torque chatter does not leak into r.
+  // Off: tau_actual as sampled (for a dq that is the instantaneous velocity).
+  bool align_torque = true;
+  double velocity_smoothing = 0.3;  // alpha; the runtime sets state_estimation.velocity_smoothing
+  // With ReversalHoldSettings enabled: through the same reversal windows as the residual,
+  // and twice the low-pass's group delay after each, r keeps its last value and the integral is
+  // re-anchored to it (the observer assumes the held tau_ext), so r resumes from it.
+  bool reversal_hold = true;
+  FrictionVelocity friction_velocity = FrictionVelocity::kMeasured;
 };
 
 class MomentumObserver {
  public:
-  bool configure(const MomentumObserverSettings& settings, double rate_hz);
+  bool configure(const MomentumObserverSettings& settings, double rate_hz, const ReversalHoldSettings& hold = {});
   void reset(const LearnedModel& model, const Vec2& q, const Vec2& dq) noexcept;
-  // Each joint integrates over its own sample interval dt_s.
+  // Each joint integrates over its own sample interval dt_s. dq_desired / ddq_desired (the
+  // nominal trajectory) only drive the reversal hold; the overload without them never holds.
+  Vec2 update(const LearnedModel& model, const Vec2& q, const Vec2& dq, const Vec2& tau_actual, const Vec2& dt_s,
+              const Vec2& dq_desired, const Vec2& ddq_desired) noexcept;
   Vec2 update(const LearnedModel& model, const Vec2& q, const Vec2& dq, const Vec2& tau_actual,
-              const Vec2& dt_s) noexcept;
+              const Vec2& dt_s) noexcept {
+    return update(model, q, dq, tau_actual, dt_s, Vec2::Zero(), Vec2::Zero());
+  }
+  bool holding(int joint) const {
+    return (hold_cycles_[joint] > 0 && hold_cycles_[joint] <= max_hold_cycles_) || (hold_cycles_[joint] == 0 && tail_left_[joint] > 0);
+  }
 
  private:
   Vec2 friction(const LearnedModel& model, const Vec2& dq_f) const noexcept;
@@ -112,6 +144,14 @@ class MomentumObserver {
   MomentumObserverSettings settings_;
   SosFilter velocity_filter_[kJoints];
   SosFilter torque_filter_[kJoints];
+  SosFilter friction_filter_[kJoints];
+  ReversalHoldSettings hold_;
+  long max_hold_cycles_ = 0;
+  long hold_cycles_[kJoints] = {0, 0};
+  long hold_tail_cycles_ = 0;
+  long tail_left_[kJoints] = {0, 0};  // cycles the hold still lasts after its window
+  Vec2 tau_previous_ = Vec2::Zero();  // tau_actual of the last cycle (align_torque)
+  Vec2 tau_smoothed_ = Vec2::Zero();  // its alpha-smoothed two-period average
   Vec2 p0_ = Vec2::Zero();
   Vec2 integral_ = Vec2::Zero();
   Vec2 r_ = Vec2::Zero();
