@@ -95,7 +95,7 @@ estimator:                          # SPEC 6 (docs/config.md)
   #     100-500 Hz error power 13 -> 0 %; with friction_velocity: measured (f_hat of dq, then
   #     low-passed, the default now): 0.93 / 1.01 / 1.07 N, 6.5 / 9.0 / 10.8 N, 10.8 ms;
   #   the reversal hold below (estimator.momentum.reversal_hold, on by default) with the ramp
-  #     at 0.002: 0.87 / 0.83 / 0.90 N, 11.2 ms; ramp 0 (as here): 0.83 / 0.76 / 0.84 N,
+  #     at 0.002: 0.87 / 0.83 / 0.90 N, 11.1 ms; ramp 0 (as here): 0.83 / 0.76 / 0.84 N,
   #     max 4.3 / 3.5 / 5.3 N, 9.7 ms. Without the hold, ramp 0: 0.98 / 1.18 / 1.21 N.
   #   Stick-slip chatter at a few counts per cycle swings dq between ~0 and twice its mean:
   #   the ramp then lowers the friction the observer assumes below what acts.

@@ -51,7 +51,7 @@ controller:                         # as config/train.yaml (the rig)
   # joint's friction below its 0.001 rad/s smoothing acts as a damper of Fs / 0.001 = 7000 /
   # 4500 N m s/rad, and a push reaches the motor current only as the arm creeps against the
   # position loop: the command kp e lags the true external torque by 19 / 22 ms (= damper /
-  # kp). The dither keeps the joints sliding. Measured (momentum, with the ramp below) off ->
+  # kp). The dither keeps the joints sliding. Measured (momentum before align_torque, with the ramp) off ->
   # on: RMS 0.30 / 0.52 / 0.40 -> 0.22 / 0.50 / 0.30 N, max 1.8 / 3.1 / 2.4 -> 1.0 / 2.0 /
   # 1.4 N, delay 18.9 -> 6.3 ms; main estimator RMS 0.37 / 0.63 / 0.49 -> 0.25 / 0.48 / 0.34 N,
   # max 2.6 / 4.5 / 3.4 -> 1.6 / 3.4 / 2.1 N, delay 32.8 -> 19.6 ms, zero-force RMS 0.10 /
