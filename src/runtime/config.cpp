@@ -255,11 +255,11 @@ void readEstimator(const YamlSection& s, double rate_hz, EstimatorSettings* e) {
   e->momentum.reversal_ramp_rad_s = m.number("reversal_ramp_rad_s", e->momentum.reversal_ramp_rad_s, Range::between(0.0, 1.0));
   e->momentum.align_torque = m.boolean("align_torque", e->momentum.align_torque);
   e->momentum.reversal_hold = m.boolean("reversal_hold", e->momentum.reversal_hold);
-  e->momentum.friction_velocity =
-      m.choice("friction_velocity", e->momentum.friction_velocity == FrictionVelocity::kMeasured ? "measured" : "filtered",
-               {"measured", "filtered"}) == "measured"
-          ? FrictionVelocity::kMeasured
-          : FrictionVelocity::kFiltered;
+  const bool measured = e->momentum.friction_velocity == FrictionVelocity::kMeasured;
+  e->momentum.friction_velocity = m.choice("friction_velocity", measured ? "measured" : "filtered",
+                                           {"measured", "filtered"}) == "measured"
+                                      ? FrictionVelocity::kMeasured
+                                      : FrictionVelocity::kFiltered;
   m.finish();
   const YamlSection rh = s.section("reversal_hold");
   ReversalHoldSettings& hold = e->reversal_hold;

@@ -130,6 +130,28 @@ TEST(Config, ReversalHoldIsReadAndValidated) {
   EXPECT_NE(err.find("estimator.reversal_hold.max_s: value 0 out of range"), std::string::npos) << err;
 }
 
+TEST(Config, MomentumObserverAlignmentFrictionAndHoldAreRead) {
+  LoadedConfig idealised;
+  loadConfig(sourcePath("config/sim_estimate_stationary.yaml"), {}, &idealised);
+  const MomentumObserverSettings& d = idealised.config.estimator.momentum;
+  EXPECT_TRUE(d.align_torque);  // the defaults
+  EXPECT_TRUE(d.reversal_hold);
+  EXPECT_EQ(d.friction_velocity, FrictionVelocity::kMeasured);
+  LoadedConfig rig;
+  loadConfig(sourcePath("config/sim_rig_estimate_stationary.yaml"),
+             {"estimator.momentum.align_torque=false", "estimator.momentum.reversal_hold=false"}, &rig);
+  const MomentumObserverSettings& m = rig.config.estimator.momentum;
+  EXPECT_EQ(m.friction_velocity, FrictionVelocity::kFiltered);  // set in the file
+  EXPECT_FALSE(m.align_torque);
+  EXPECT_FALSE(m.reversal_hold);
+  TempDir dir;
+  const std::string text = test::readFile(sourcePath("config/sim_rig_estimate_dynamic.yaml"));
+  const std::string err = loadError(dir, text, {"estimator.momentum.friction_velocity=mean"});
+  EXPECT_NE(err.find("estimator.momentum.friction_velocity: 'mean' is not one of: measured, filtered"),
+            std::string::npos)
+      << err;
+}
+
 TEST(Config, DefaultsAreFilledAndRecorded) {
   TempDir dir;
   const std::string path = dir / "min.yaml";

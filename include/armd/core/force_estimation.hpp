@@ -116,8 +116,9 @@ struct MomentumObserverSettings {
   bool align_torque = true;
   double velocity_smoothing = 0.3;  // alpha; the runtime sets state_estimation.velocity_smoothing
   // With ReversalHoldSettings enabled: through the same reversal windows as the residual,
-  // and twice the low-pass's group delay after each, r keeps its last value and the integral is
-  // re-anchored to it (the observer assumes the held tau_ext), so r resumes from it.
+  // and twice the low-pass's group delay after each, r keeps its last value and the
+  // integral is re-anchored to it (the observer assumes the held tau_ext), so r resumes
+  // from it.
   bool reversal_hold = true;
   FrictionVelocity friction_velocity = FrictionVelocity::kMeasured;
 };
@@ -135,7 +136,8 @@ class MomentumObserver {
     return update(model, q, dq, tau_actual, dt_s, Vec2::Zero(), Vec2::Zero());
   }
   bool holding(int joint) const {
-    return (hold_cycles_[joint] > 0 && hold_cycles_[joint] <= max_hold_cycles_) || (hold_cycles_[joint] == 0 && tail_left_[joint] > 0);
+    return (hold_cycles_[joint] > 0 && hold_cycles_[joint] <= max_hold_cycles_) ||
+           (hold_cycles_[joint] == 0 && tail_left_[joint] > 0);
   }
 
  private:
