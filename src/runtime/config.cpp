@@ -429,7 +429,12 @@ void loadConfig(const std::string& path, const std::vector<std::string>& overrid
   for (const std::string& o : overrides) applyOverride(out->root, o, out->source);
 
   Config& cfg = out->config;
-  cfg = Config{};
+  {
+    // Reset through a named default: GCC 12 warns of an uninitialised std::string when a
+    // temporary Config is move-assigned (a false positive of its -Wmaybe-uninitialized).
+    Config defaults;
+    std::swap(cfg, defaults);
+  }
   cfg.source_file = path;
   YamlSection top(out->source, out->root, "", out->source.effective);
   const int version = top.integer("armd_config", kConfigSchemaVersion, Range::between(1, 1000));
