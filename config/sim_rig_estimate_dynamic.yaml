@@ -87,13 +87,18 @@ estimator:                          # SPEC 6 (docs/config.md)
   main: residual                    # the thesis's estimator feeds the controller ...
   shadow: momentum                  # ... the momentum observer runs beside it
   filter: {order: 5, passband_ripple_db: 0.01, stopband_attenuation_db: 40, cutoff_hz: 20}
-  momentum: {gain_per_s: [150, 150], velocity_cutoff_hz: 100, filter_torque: true}   # 1/K_O = 6.7 ms
-  # The observer here (docs/config.md, section 5), each step measured on this config:
+  momentum: {gain_per_s: [200, 200], velocity_cutoff_hz: 100, filter_torque: true, friction_velocity: measured}   # 1/K_O = 5 ms
+  # K_O = 200 (the idealised configs keep 150): with the torque aligned, the observer no longer
+  # leaks chatter, and a faster gain costs little. Measured here, K_O 150 / 175 / 200 / 300:
+  # RMS 0.83 / 0.76 / 0.84, 0.83 / 0.76 / 0.84, 0.83 / 0.77 / 0.85, 0.84 / 0.79 / 0.87 N;
+  # delay 9.7 / 8.7 / 8.0 / 6.4 ms. (Before the alignment K_O = 300 gave RMS 1.55-2.10 N.)
+  # The observer here (docs/config.md, section 10), each step measured on this config with K_O = 150:
   #   the last stop (ramp 0.002, f_hat of the filtered dq, torque as sampled, no hold):
   #     RMS 1.09 / 1.18 / 1.29 N, max 5.9 / 7.5 / 9.1 N, delay 12.3 ms;
   #   align_torque (the torque through the velocity estimator's filter, the default now):
   #     100-500 Hz error power 13 -> 0 %; with friction_velocity: measured (f_hat of dq, then
-  #     low-passed, the default now): 0.93 / 1.01 / 1.07 N, 6.5 / 9.0 / 10.8 N, 10.8 ms;
+  #     low-passed; the default, filtered, is f_hat of the low-passed dq): 0.93 / 1.01 / 1.07 N,
+  #     6.5 / 9.0 / 10.8 N, 10.8 ms;
   #   the reversal hold below (estimator.momentum.reversal_hold, on by default) with the ramp
   #     at 0.002: 0.87 / 0.83 / 0.90 N, 11.1 ms; ramp 0 (as here): 0.83 / 0.76 / 0.84 N,
   #     max 4.3 / 3.5 / 5.3 N, 9.7 ms. Without the hold, ramp 0: 0.98 / 1.18 / 1.21 N.

@@ -98,12 +98,15 @@ estimator:                          # SPEC 6 (docs/config.md)
   main: residual                    # the thesis's estimator feeds the controller ...
   shadow: momentum                  # ... the momentum observer runs beside it
   filter: {order: 5, passband_ripple_db: 0.01, stopband_attenuation_db: 40, cutoff_hz: 20}
-  momentum: {gain_per_s: [150, 150], velocity_cutoff_hz: 100, filter_torque: true, reversal_ramp_rad_s: 0.002,
-             friction_velocity: filtered}   # 1/K_O = 6.7 ms
-  # friction_velocity: filtered (f_hat of the low-passed dq): held under the dither, the joint
-  # moves ~1e-5 rad and its measured dq is a one-count flicker (0.0033 rad/s per count per cycle)
-  # that says nothing of the friction. With `measured` (the default, which the dynamic test
-  # uses) the delay is 9.3 ms (RMS 0.25 / 0.53 / 0.33 N); filtered: 6.7 ms (0.21 / 0.51 / 0.29 N).
+  momentum: {gain_per_s: [200, 200], velocity_cutoff_hz: 100, filter_torque: true, reversal_ramp_rad_s: 0.002,
+             friction_velocity: filtered}   # 1/K_O = 5 ms
+  # K_O = 200 as config/sim_rig_estimate_dynamic.yaml: here 150 / 200 / 300 give RMS 0.21 / 0.51
+  # / 0.29, 0.23 / 0.51 / 0.30, 0.26 / 0.54 / 0.34 N and delay 6.7 / 5.0 / 3.3 ms.
+  # friction_velocity: filtered (f_hat of the low-passed dq, the default): held under the dither,
+  # the joint moves ~1e-5 rad and its measured dq is a one-count flicker (0.0033 rad/s per count
+  # per cycle) that says nothing of the friction. With `measured` (which the dynamic test
+  # uses) the delay is 9.3 ms (RMS 0.25 / 0.53 / 0.33 N); filtered: 6.7 ms (0.21 / 0.51 / 0.29 N),
+  # both at K_O = 150.
   # reversal_ramp_rad_s: the learned Coulomb step ramps over |dq_f| < 0.002 rad/s (the hinge band) in the
   # observer instead of stepping there. Measured (docs/config.md, section 5): stationary RMS 0.34 / 0.60 /
   # 0.46 -> 0.30 / 0.52 / 0.40 N, delay 29.6 -> 19.0 ms; dynamic RMS 1.39 / 1.85 / 1.93 -> 1.10 / 1.17 /

@@ -136,12 +136,12 @@ TEST(Config, MomentumObserverAlignmentFrictionAndHoldAreRead) {
   const MomentumObserverSettings& d = idealised.config.estimator.momentum;
   EXPECT_TRUE(d.align_torque);  // the defaults
   EXPECT_TRUE(d.reversal_hold);
-  EXPECT_EQ(d.friction_velocity, FrictionVelocity::kMeasured);
+  EXPECT_EQ(d.friction_velocity, FrictionVelocity::kFiltered);
   LoadedConfig rig;
-  loadConfig(sourcePath("config/sim_rig_estimate_stationary.yaml"),
+  loadConfig(sourcePath("config/sim_rig_estimate_dynamic.yaml"),
              {"estimator.momentum.align_torque=false", "estimator.momentum.reversal_hold=false"}, &rig);
   const MomentumObserverSettings& m = rig.config.estimator.momentum;
-  EXPECT_EQ(m.friction_velocity, FrictionVelocity::kFiltered);  // set in the file
+  EXPECT_EQ(m.friction_velocity, FrictionVelocity::kMeasured);  // set in the file
   EXPECT_FALSE(m.align_torque);
   EXPECT_FALSE(m.reversal_hold);
   TempDir dir;

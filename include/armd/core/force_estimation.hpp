@@ -91,11 +91,11 @@ class ResidualEstimator {
 };
 
 // Where the observer takes its friction estimate f_hat.
-//   kMeasured: f_hat(dq), then the low-pass of dq_f. On a joint that stick-slips (the stiff
-//     test gains at a few counts per cycle) dq swings between about 0 and twice its mean
-//     and the friction acting is the mean of f(dq), not f of the mean dq.
-//   kFiltered: f_hat(dq_f). For a held joint under a dither, where dq is a one-count
-//     flicker and says nothing of the friction.
+//   kFiltered: f_hat(dq_f), the default. For a held or creeping joint, where dq is a
+//     one-count flicker and says nothing of the friction.
+//   kMeasured: f_hat(dq), then the low-pass of dq_f. On a joint that stick-slips while it
+//     tracks (the stiff test gains at a few counts per cycle) dq swings between about 0
+//     and twice its mean, and the friction acting is the mean of f(dq), not f of the mean dq.
 enum class FrictionVelocity { kMeasured, kFiltered };
 
 struct MomentumObserverSettings {
@@ -120,7 +120,7 @@ struct MomentumObserverSettings {
   // integral is re-anchored to it (the observer assumes the held tau_ext), so r resumes
   // from it.
   bool reversal_hold = true;
-  FrictionVelocity friction_velocity = FrictionVelocity::kMeasured;
+  FrictionVelocity friction_velocity = FrictionVelocity::kFiltered;
 };
 
 class MomentumObserver {
