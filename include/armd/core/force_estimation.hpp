@@ -135,10 +135,6 @@ class MomentumObserver {
               const Vec2& dt_s) noexcept {
     return update(model, q, dq, tau_actual, dt_s, Vec2::Zero(), Vec2::Zero());
   }
-  bool holding(int joint) const {
-    return (hold_cycles_[joint] > 0 && hold_cycles_[joint] <= max_hold_cycles_) ||
-           (hold_cycles_[joint] == 0 && tail_left_[joint] > 0);
-  }
 
  private:
   Vec2 friction(const LearnedModel& model, const Vec2& dq_f) const noexcept;
