@@ -25,6 +25,12 @@ Vec2 frictionOf(const LearnedModel& model, const Vec2& dq) {
   return Vec2(model.friction(0, dq[0]), model.friction(1, dq[1]));
 }
 
+// Off, or every bound of the window positive (the acceleration bound may be 0).
+bool usableReversalHold(const ReversalHoldSettings& s) {
+  return !s.enabled || (s.approach_velocity_rad_s > 0.0 && s.leave_velocity_rad_s > 0.0 &&
+                        s.min_acceleration_rad_s2 >= 0.0 && s.max_s > 0.0);
+}
+
 }  // namespace
 
 bool inReversalWindow(const ReversalHoldSettings& s, double dq_desired, double ddq_desired) noexcept {
@@ -35,10 +41,7 @@ bool inReversalWindow(const ReversalHoldSettings& s, double dq_desired, double d
 
 bool ResidualEstimator::configure(const EllipticSpec& filter, double rate_hz, const ReversalHoldSettings& hold) {
   if (!designEllipticLowpass(filter, rate_hz, &coefficients_)) return false;
-  if (hold.enabled && !(hold.approach_velocity_rad_s > 0.0 && hold.leave_velocity_rad_s > 0.0 &&
-                       hold.min_acceleration_rad_s2 >= 0.0 && hold.max_s > 0.0)) {
-    return false;
-  }
+  if (!usableReversalHold(hold)) return false;
   hold_ = hold;
   max_hold_cycles_ = static_cast<long>(std::llround(hold.max_s * rate_hz));
   for (int i = 0; i < kJoints; ++i) {
@@ -91,10 +94,7 @@ bool MomentumObserver::configure(const MomentumObserverSettings& settings, doubl
       !(settings.velocity_smoothing >= 0.0 && settings.velocity_smoothing < 1.0)) {
     return false;
   }
-  if (hold.enabled && !(hold.approach_velocity_rad_s > 0.0 && hold.leave_velocity_rad_s > 0.0 &&
-                       hold.min_acceleration_rad_s2 >= 0.0 && hold.max_s > 0.0)) {
-    return false;
-  }
+  if (!usableReversalHold(hold)) return false;
   settings_ = settings;
   hold_ = hold;
   hold_.enabled = hold.enabled && settings.reversal_hold;

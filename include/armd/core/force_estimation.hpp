@@ -10,9 +10,10 @@
 //                       velocity reversal of the desired motion (ReversalHoldSettings).
 //   MomentumObserver    generalized momentum p = H(q) dq (De Luca & Mattone 2003):
 //                       r = K_O (p - p(0) - integral(tau_actual + C^T dq - g - f_hat + r) dt),
-//                       dr/dt = K_O (tau_ext - r); no acceleration needed. dq, f_hat(dq)
-//                       and (by default) tau_actual pass the same low-pass, so p and the
-//                       integral lag alike; tau_actual first passes the velocity
+//                       dr/dt = K_O (tau_ext - r); no acceleration needed. dq and (by
+//                       default) tau_actual pass the same low-pass, so p and the integral
+//                       lag alike; f_hat is of the low-passed dq, or of dq and then
+//                       low-passed (FrictionVelocity); tau_actual first passes the velocity
 //                       estimator's own filter (align_torque). C is built from the inertia
 //                       parameters so that dH/dt = C + C^T (SPEC 3). Optionally held
 //                       through a velocity reversal like the residual.
