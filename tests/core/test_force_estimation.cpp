@@ -347,6 +347,41 @@ TEST(MomentumObserver, ReversalRampMakesTheCoulombStepContinuousAtTheBand) {
   EXPECT_NEAR(creepEstimateNm(0.0015, 0.001), 6.0, 1e-6);
 }
 
+// A held joint whose dq flickers between 0 and 0.006 rad/s each cycle (mean 0.003, the
+// learned Coulomb step of 6 N m acting from 0.002 rad/s, ramp off), q still, no motor
+// torque beyond gravity: r settles on the friction the observer assumes. Of the
+// low-passed dq (0.003 rad/s, above the band) that is the whole step; of the measured dq,
+// then low-passed, the mean of 0 and 6 N m.
+double flickerEstimateNm(FrictionVelocity where) {
+  AdaptiveController c;
+  ControllerSettings cs;
+  cs.hinge.enabled = true;
+  cs.hinge.coulomb_step = true;
+  cs.hinge.band_low_rad_s = 0.002;
+  EXPECT_TRUE(c.configure(cs));
+  c.setAHat(nominalParameters());
+  c.hinge(0).set(6.0, -6.0);
+  const LearnedModel model{&c};
+  MomentumObserver obs;
+  MomentumObserverSettings s;
+  s.friction_velocity = where;
+  EXPECT_TRUE(obs.configure(s, kRate));
+  const Vec2 q(0.0, -M_PI);
+  const Vec2 dt = Vec2::Constant(1.0 / kRate);
+  obs.reset(model, q, Vec2(0.003, 0.0));
+  Vec2 r = Vec2::Zero();
+  for (int n = 0; n < 3000; ++n) {
+    const Vec2 dq(n % 2 == 0 ? 0.0 : 0.006, 0.0);
+    r = obs.update(model, q, dq, gravityTorque(nominalParameters(), q), dt);
+  }
+  return r[0];
+}
+
+TEST(MomentumObserver, FrictionOfTheMeasuredVelocityIsTheMeanOverAFlicker) {
+  EXPECT_NEAR(flickerEstimateNm(FrictionVelocity::kFiltered), 6.0, 0.05);
+  EXPECT_NEAR(flickerEstimateNm(FrictionVelocity::kMeasured), 3.0, 0.05);
+}
+
 TEST(Postprocess, ThresholdShrinksByTheVelocityDependentAmount) {
   ThresholdSettings t;
   EXPECT_DOUBLE_EQ(velocityThreshold(t, 0.0), 2.0);
