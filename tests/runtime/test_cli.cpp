@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <csignal>
+#include <cstdio>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -531,15 +532,18 @@ FaultRing readFaultRing(const std::string& path) {
   return ring;
 }
 
-// The acceptance check of issue 10: a 30 ms stall in the HAL read at t = 3 s is a deadline
-// stop on that very cycle, on the real-time daemon and on the virtual clock; the outputs go
-// to zero and the stall is in fault_ring.csv.
-void expectStallStop(const std::string& config, const std::string& extra) {
+// The acceptance check of issue 10: a stall of stall_s in the HAL read at t = 3 s is a
+// deadline stop on that very cycle, on the real-time daemon and on the virtual clock; the
+// outputs go to zero and the stall is in fault_ring.csv.
+void expectStallStop(const std::string& config, const std::string& extra, double stall_s = 0.03) {
   TempDir dir;
+  char stall[64], stop[64];
+  std::snprintf(stall, sizeof stall, "%.3f", stall_s);
+  std::snprintf(stop, sizeof stop, "safety stop at t = %.3f s", 3.0 + stall_s);
   const auto r = runArmdBinary("--config " + config + " --log-dir " + dir.path() +
-                               " --set 'sim.faults=[{type: stall, time_s: 3, duration_s: 0.03}]'" + extra);
+                               " --set 'sim.faults=[{type: stall, time_s: 3, duration_s: " + stall + "}]'" + extra);
   EXPECT_EQ(r.exit_code, 4) << r.output;
-  EXPECT_NE(r.output.find("safety stop at t = 3.030 s"), std::string::npos) << r.output;  // the stalled sample
+  EXPECT_NE(r.output.find(stop), std::string::npos) << r.output;  // the stalled sample
   EXPECT_NE(r.output.find("deadline policy: sample interval beyond one period plus realtime.hard_limit_us"),
             std::string::npos)
       << r.output;
@@ -549,8 +553,8 @@ void expectStallStop(const std::string& config, const std::string& extra) {
   const FaultRing ring = readFaultRing(dir / "fault_ring.csv");
   ASSERT_EQ(ring.rows.size(), 6000u) << "2 s at 3 kHz";
   const std::size_t last = ring.rows.size() - 1;
-  EXPECT_NEAR(std::stod(ring.at(last, "dt1_s")), 0.03 + 1.0 / 3000, 1e-9);  // the stall
-  EXPECT_NEAR(std::stod(ring.at(last, "t_s")), 3.03, 1e-3);
+  EXPECT_NEAR(std::stod(ring.at(last, "dt1_s")), stall_s + 1.0 / 3000, 1e-9);  // the stall
+  EXPECT_NEAR(std::stod(ring.at(last, "t_s")), 3.0 + stall_s, 1e-3);
   EXPECT_EQ(ring.at(last, "output_written"), "0");                       // nothing computed from it
   EXPECT_EQ(std::stoul(ring.at(last, "fault_flags")) & kFaultDeadline, kFaultDeadline);
   EXPECT_NEAR(std::stod(ring.at(last - 1, "dt1_s")), 1.0 / 3000, 1e-9);  // the cycle before: on time
@@ -581,11 +585,13 @@ TEST(CliDeadline, StallOnTheVirtualClockIsADeadlineStopWithTheStallInTheFlightRe
 }
 
 TEST(CliDeadline, StallOnTheRealTimeDaemonIsADeadlineStopWithTheStallInTheFlightRecorder) {
-  // sim_realtime.yaml's limits except a 20 ms hard limit: its shipped 50 ms is set for
-  // this VM's 15-28 ms wake-up tails (docs/config.md).
+  // sim_realtime.yaml's limits except a 100 ms hard limit and a 200 ms stall: this VM is not
+  // PREEMPT_RT, and under the sanitizer run with two tests at once a real wake-up came
+  // 24.6 ms late before a 30 ms stall could (with a 20 ms limit; 2026-12-16). Its 10-minute
+  // tails reached 69 and 102 ms under load (config/sim_realtime.yaml); this run lasts 3 s.
   TempDir sock;
   expectStallStop("config/sim_realtime.yaml",
-                  " --set realtime.hard_limit_us=20000 --set realtime.socket=" + sock / "s.sock");
+                  " --set realtime.hard_limit_us=100000 --set realtime.socket=" + sock / "s.sock", 0.2);
 }
 
 }  // namespace
