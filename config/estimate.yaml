@@ -2,6 +2,10 @@
 # the parameters learned by config/train.yaml, holding q = [0, -pi] until stopped; the
 # JR3 is read, processed and used as the reference. Threshold and low-velocity average on
 # (the rig has stiction). Run: armd --config config/estimate.yaml
+# On the rig-like simulated arm (tests/runtime/test_rig_workflow.cpp):
+#      armd --config config/estimate.yaml --config config/plants/rig_like.yaml \
+#           --config config/experiments/estimate_pushes.yaml \
+#           --set params.load=runs/train/learned_params.yaml --log-dir runs/estimate
 armd_config: 1
 
 run:
@@ -28,7 +32,7 @@ state_estimation:
   glitch_accel_limit_rad_s2: 75
   glitch_max_rereads: 4
 
-controller:
+controller:                         # the same block in estimate.yaml, estimate_dynamic.yaml, compliance.yaml
   train: {kp: [5000, 5000], kd: [300, 300]}
   test: {kp: [320000, 210000], kd: [1700, 1700]}
   deadzone_phi: 0.001
@@ -37,7 +41,20 @@ controller:
   # Hardware lattice: A.5's h = 20, k = -20..20 (+-1 rad/s). Table A.2 says h = 100,
   # k = +-100 and the old header h = 20 over +-2.2 rad/s; the sources disagree.
   rbf: {gamma_c: 2000, h: [20, 20], k_min: [-20, -20], k_max: [20, 20]}
-  hinge: {enabled: true, gamma: 2000, band_rad_s: [0.002, 0.02]}   # the old rig's low-velocity terms
+  # The old rig's low-velocity (hinge) terms as a learned Coulomb step: B+/B- act for every
+  # |dq| >= 0.002 rad/s and the RBF network learns the continuous rest (docs/training.md).
+  # Measured on the rig-like plant (config/plants/rig_like.yaml): with the old band-limited
+  # terms (coulomb_step: false) friction outside the 0.02 rad/s band is 39 / 45 % off its
+  # peak and a1 / a3 / a8 / a9 +12 / +9 / +3 / -18 %; the hat network interpolates linearly
+  # from its zero-velocity node to the next at 0.05 rad/s and cannot follow a jump.
+  hinge: {enabled: true, gamma: 2000, band_rad_s: [0.002, 0.02], coulomb_step: true}
+  # Dither in a test hold while an estimator runs (docs/config.md, section 5): the learned
+  # Coulomb step's size (hinge_fraction 1: about 7 / 4.3 N m) at 200 Hz, ~1 um of tool-point
+  # motion. A joint held still sticks, and a push then reaches the motor current only as the
+  # arm creeps against the position loop (a 19 / 22 ms lag); the dither keeps it sliding.
+  # Never in training, in tracking or in an operator hold; the dither plus the control torque
+  # is capped below the drive limit. On hal.backend comedi it must be allowed explicitly.
+  dither: {hinge_fraction: 1.0, frequency_hz: 200, allow_on_hardware: true}
 
 trajectory:
   phases:
@@ -61,16 +78,31 @@ params:
   save: ""
   save_on_stop: false
 
-estimator:
+estimator:                          # the same block in estimate.yaml, estimate_dynamic.yaml, compliance.yaml
   enabled: true
-  main: residual
-  shadow: momentum
+  main: residual                    # the thesis's estimator feeds the controller (and compliance) ...
+  shadow: momentum                  # ... the momentum observer runs beside it
   filter: {order: 5, passband_ripple_db: 0.01, stopband_attenuation_db: 40, cutoff_hz: 20}
-  momentum: {gain_per_s: [150, 150], velocity_cutoff_hz: 100}
-  threshold: {enabled: true, velocity_band_rad_s: [0.01, 0.02], torque_nm: [2.0, 1.0]}
-  low_velocity_average: {enabled: true, velocity_rad_s: 0.01, window_s: 1.0}
+  # K_O = 200 (1/K_O = 5 ms). friction_velocity by_motion: per joint, while the nominal
+  # trajectory rests (a hold) f_hat of the low-passed dq with the learned Coulomb step
+  # ramped over |dq_f| < reversal_ramp_rad_s; while it moves f_hat of the measured dq, then
+  # low-passed, with the step as learned (docs/config.md, section 10).
+  momentum: {gain_per_s: [200, 200], velocity_cutoff_hz: 100, filter_torque: true, reversal_ramp_rad_s: 0.002,
+             friction_velocity: by_motion}
+  # The old code's threshold and low-velocity average are off: on the rig-like plant the
+  # reversal hold and the dither do their work without their lag.
+  threshold: {enabled: false, velocity_band_rad_s: [0.01, 0.02], torque_nm: [2.0, 1.0]}
+  low_velocity_average: {enabled: false, velocity_rad_s: 0.01, window_s: 1.0}
+  # While dq_d passes through zero (|dq_d| < 0.006 rad/s approaching, < 0.003 leaving, about
+  # two and one encoder counts per cycle; |ddq_d| >= 0.005 rad/s^2) the arm creeps and
+  # sticks and (3-4) cannot tell stiction from an external torque: both estimators keep
+  # their last value, for at most max_s, and let go as soon as the never-held residual
+  # leaves release_nm around the held value (a real force arriving in the window).
+  # It never engages in a hold (dq_d = 0, ddq_d = 0).
+  reversal_hold: {enabled: true, velocity_rad_s: [0.006, 0.003], min_acceleration_rad_s2: 0.005, max_s: 0.5,
+                  release_nm: [6.0, 4.0]}
   force_deadband_n: 0
-  reference: sensor                 # scored against the JR3, as the thesis did
+  reference: sensor                 # scored against the JR3, as the thesis did (simulation: also the truth)
   score_rate_hz: 1000
 
 fts:                                # the JR3, processed as SPEC 7 (validation and compliance)

@@ -1,8 +1,12 @@
 # The rig: train the model on the real arm (NI PCI-6025E + JR3), thesis Section 4.1/4.2.2.
-# Hardware gains and lattice (Table A.2, A.5), hinge terms on, the hardware trajectory
-# (4-4) for 600 s, on the SCHED_FIFO thread. Start with the arm still at
+# Hardware gains and lattice (Table A.2, A.5), hinge terms as a learned Coulomb step, the
+# hardware trajectory (4-4) for 600 s, then the frozen model validated: it predicts the
+# command torque along (4-9) and along a second trajectory not used in training
+# (summary.json validation), on the SCHED_FIFO thread. Start with the arm still at
 # arm.home_position_rad (the counters are zeroed there and the JR3 is tared there).
 # Run: armd --config config/train.yaml        (check first: armd --config config/train.yaml --check)
+# On the rig-like simulated arm, as CI runs it (tests/runtime/test_rig_workflow.cpp):
+#      armd --config config/train.yaml --config config/plants/rig_like.yaml --log-dir runs/train
 armd_config: 1
 
 run:
@@ -29,7 +33,7 @@ state_estimation:
   glitch_accel_limit_rad_s2: 75
   glitch_max_rereads: 4
 
-controller:
+controller:                         # the same block in estimate.yaml, estimate_dynamic.yaml, compliance.yaml
   train: {kp: [5000, 5000], kd: [300, 300]}
   test: {kp: [320000, 210000], kd: [1700, 1700]}
   deadzone_phi: 0.001
@@ -38,7 +42,20 @@ controller:
   # Hardware lattice: A.5's h = 20, k = -20..20 (+-1 rad/s). Table A.2 says h = 100,
   # k = +-100 and the old header h = 20 over +-2.2 rad/s; the sources disagree.
   rbf: {gamma_c: 2000, h: [20, 20], k_min: [-20, -20], k_max: [20, 20]}
-  hinge: {enabled: true, gamma: 2000, band_rad_s: [0.002, 0.02]}   # the old rig's low-velocity terms
+  # The old rig's low-velocity (hinge) terms as a learned Coulomb step: B+/B- act for every
+  # |dq| >= 0.002 rad/s and the RBF network learns the continuous rest (docs/training.md).
+  # Measured on the rig-like plant (config/plants/rig_like.yaml): with the old band-limited
+  # terms (coulomb_step: false) friction outside the 0.02 rad/s band is 39 / 45 % off its
+  # peak and a1 / a3 / a8 / a9 +12 / +9 / +3 / -18 %; the hat network interpolates linearly
+  # from its zero-velocity node to the next at 0.05 rad/s and cannot follow a jump.
+  hinge: {enabled: true, gamma: 2000, band_rad_s: [0.002, 0.02], coulomb_step: true}
+  # Dither in a test hold while an estimator runs (docs/config.md, section 5): the learned
+  # Coulomb step's size (hinge_fraction 1: about 7 / 4.3 N m) at 200 Hz, ~1 um of tool-point
+  # motion. A joint held still sticks, and a push then reaches the motor current only as the
+  # arm creeps against the position loop (a 19 / 22 ms lag); the dither keeps it sliding.
+  # Never in training, in tracking or in an operator hold; the dither plus the control torque
+  # is capped below the drive limit. On hal.backend comedi it must be allowed explicitly.
+  dither: {hinge_fraction: 1.0, frequency_hz: 200, allow_on_hardware: true}
 
 trajectory:
   phases:
@@ -54,6 +71,26 @@ trajectory:
       origin_rad: [-1.1, -3.141592653589793]
       joint1: [{amplitude_rad: 0.8, frequency_hz: 0.1}, {amplitude_rad: 0.2, frequency_hz: 0.4}]
       joint2: [{amplitude_rad: 0.5, frequency_hz: 0.25}]
+    - name: to_validation_start
+      type: move_to
+      mode: train
+      target_rad: [-0.6, -3.141592653589793]
+      settle_s: 1.0
+    - name: validate_4_9             # (4-9) about q0 = [-0.6, -pi], one 20 s period, frozen model
+      type: sinusoids
+      mode: train
+      validate: true
+      duration_s: 20
+      origin_rad: [-0.6, -3.141592653589793]
+      joint1: [{amplitude_rad: 0.4, frequency_hz: 0.05}]
+      joint2: [{amplitude_rad: 0.4, frequency_hz: 0.05}]
+    - name: validate_other           # not in training: other frequencies, joint 2 faster
+      type: sinusoids
+      mode: train
+      validate: true
+      duration_s: 20
+      joint1: [{amplitude_rad: 0.3, frequency_hz: 0.15}]
+      joint2: [{amplitude_rad: 0.6, frequency_hz: 0.2}, {amplitude_rad: 0.1, frequency_hz: 0.55}]
     - name: settle
       type: hold
       mode: test

@@ -31,7 +31,7 @@ enum class CliCommand {
 struct CliOptions {
   CliCommand command = CliCommand::kRun;
   // kRun
-  std::string config_path;
+  std::vector<std::string> config_paths;  // --config, repeatable: later files override earlier ones
   std::vector<std::string> overrides;  // --set dotted.key=value
   std::string log_dir;                 // --log-dir, overrides run.log_dir
   bool check_only = false;

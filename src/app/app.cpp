@@ -41,8 +41,8 @@ struct RunContext {
 
 // Everything that can be rejected before anything is written or moved. Throws ConfigError.
 void prepare(const CliOptions& options, RunContext* ctx) {
-  if (options.config_path.empty()) throw ConfigError("no configuration given: use --config FILE");
-  loadConfig(options.config_path, options.overrides, &ctx->loaded);
+  if (options.config_paths.empty()) throw ConfigError("no configuration given: use --config FILE");
+  loadConfig(options.config_paths, options.overrides, &ctx->loaded);
   ctx->backend = readBackend(&ctx->loaded);
   const Config& cfg = ctx->loaded.config;
   if (!cfg.params.load.empty()) {
@@ -78,8 +78,12 @@ std::uint64_t expectedLogBytes(const Config& cfg, const PlanReport& plan) {
 void writeEffectiveConfig(const RunContext& ctx, const LogDirectory& dir) {
   YAML::Emitter e;
   e.SetDoublePrecision(17);
-  e << YAML::Comment("effective configuration of this run: " + ctx.loaded.config.source_file +
-                     " with defaults and --set applied");
+  std::string files;
+  for (std::size_t i = 0; i < ctx.loaded.config.source_files.size(); ++i) {
+    files += "\n  " + std::to_string(i + 1) + ". " + ctx.loaded.config.source_files[i];
+  }
+  e << YAML::Comment("effective configuration of this run, composed of these files in order (each later one "
+                     "overrides the earlier ones key by key), with defaults and --set applied:" + files);
   e << ctx.loaded.source.effective;
   std::string error;
   if (!dir.writeAtomic("effective_config.yaml", std::string(e.c_str()) + "\n", &error)) throw ConfigError(error);
@@ -284,12 +288,12 @@ int runArmd(const CliOptions& options) {
     else spdlog::info("{}", line);
   }
   if (!usable) {
-    spdlog::error("configuration {} is valid, but the devices are not usable (exit {})", options.config_path,
+    spdlog::error("configuration {} is valid, but the devices are not usable (exit {})", ctx.loaded.config.source_file,
                   static_cast<int>(kExitHardware));
     return kExitHardware;
   }
   if (options.check_only) {
-    spdlog::info("configuration {} is valid{}", options.config_path,
+    spdlog::info("configuration {} is valid{}", ctx.loaded.config.source_file,
                  ctx.has_learned ? " (learned parameters " + ctx.loaded.config.params.load + " match)" : "");
     return kExitCompleted;
   }

@@ -20,8 +20,12 @@ struct Parser {
   explicit Parser(CliOptions* o) {
     app.set_help_flag("-h,--help", "print this help and exit");
     app.add_flag("--version", version, "print the version and exit");
-    app.add_option("--config", o->config_path, "run the configuration in FILE (YAML, see docs/config.md)")
-        ->type_name("FILE");
+    app.add_option("--config", o->config_paths,
+                   "run the configuration in FILE (YAML, see docs/config.md); repeatable: each later FILE overrides "
+                   "the earlier ones key by key (maps merge, lists and values replace), e.g. --config "
+                   "config/train.yaml --config config/plants/rig_like.yaml")
+        ->type_name("FILE")
+        ->allow_extra_args(false);
     app.add_flag("--check", o->check_only,
                  "validate the configuration (and the learned-parameter file it loads), print the plan and the "
                  "excitation measure, touch nothing");
@@ -48,16 +52,18 @@ struct Parser {
     zero = app.add_subcommand("zero",
                               "write 0 V to every analogue output of the configured board (and the heartbeat line "
                               "low), then exit; for the operator and ExecStopPost= in tools/armd.service");
-    zero->add_option("--config", o->config_path, "the configuration naming the board (hal.comedi)")
+    zero->add_option("--config", o->config_paths, "the configuration naming the board (hal.comedi); repeatable")
         ->type_name("FILE")
+        ->allow_extra_args(false)
         ->required();
     zero->add_option("--set", o->overrides, "override one configuration value (repeatable)")->type_name("K=V");
     probe = app.add_subcommand("probe",
                                "with the drives OFF: read the counters and up/down lines while you turn each joint by "
                                "hand about --sweep-deg in +q and back; says whether direction and counts per radian "
                                "are plausible");
-    probe->add_option("--config", o->config_path, "the rig configuration (hal.comedi, arm.*)")
+    probe->add_option("--config", o->config_paths, "the rig configuration (hal.comedi, arm.*); repeatable")
         ->type_name("FILE")
+        ->allow_extra_args(false)
         ->required();
     probe->add_option("--set", o->overrides, "override one configuration value (repeatable)")->type_name("K=V");
     probe->add_option("--seconds", o->probe_seconds, "how long to read")->capture_default_str()->check(
@@ -110,7 +116,7 @@ bool parseCommandLine(int argc, char** argv, CliOptions* o, std::string* error) 
     o->command = CliCommand::kProbe;
     return true;
   }
-  if (o->config_path.empty()) {
+  if (o->config_paths.empty()) {
     *error = "no configuration given: use --config FILE";
     return false;
   }

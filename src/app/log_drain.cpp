@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
 
 #include "armd/runtime/learned_params.hpp"
 #include "armd/runtime/yaml_reader.hpp"
@@ -23,7 +24,9 @@ LogDrain::LogDrain(LogDirectory& dir, const Config& cfg, LogQueues& queues)
       cfg_(cfg),
       queues_(queues),
       main_score_(false, cfg.estimator.score_rate_hz, cfg.estimator.zero_force_below_n),
-      shadow_score_(true, cfg.estimator.score_rate_hz, cfg.estimator.zero_force_below_n) {
+      shadow_score_(true, cfg.estimator.score_rate_hz, cfg.estimator.zero_force_below_n),
+      main_truth_score_(false, cfg.estimator.score_rate_hz, cfg.estimator.zero_force_below_n),
+      shadow_truth_score_(true, cfg.estimator.score_rate_hz, cfg.estimator.zero_force_below_n) {
   // Fixed memory for the scoring of the compliance loop, so a long run stays flat.
   if (cfg.compliance.enabled) compliance_.reserve(kMaxComplianceRecords);
   for (int i = 0; i < kJoints; ++i) {
@@ -48,6 +51,14 @@ void LogDrain::drainOnce() {
     main_score_.add(erec);
     shadow_score_.add(erec);
     ++estimate_samples_;
+    // A reference other than the truth (the JR3) in simulation: scored against both.
+    if (cfg_.estimator.reference != ForceReference::kSimTruth && std::isfinite(erec.f_truth_n[0])) {
+      EstimateRecord truth = erec;
+      for (int k = 0; k < 3; ++k) truth.f_reference_n[k] = erec.f_truth_n[k];
+      main_truth_score_.add(truth);
+      shadow_truth_score_.add(truth);
+      ++truth_samples_;
+    }
   }
   ComplianceRecord crec;
   while (queues_.compliance.tryPop(crec)) {

@@ -50,6 +50,10 @@ class LogDrain {
 
   ForceScore mainScore() const { return main_score_.result(); }
   ForceScore shadowScore() const { return shadow_score_.result(); }
+  // Against the simulated truth, when the reference is another (the JR3): simulation only.
+  bool hasTruthScores() const { return truth_samples_ > 0; }
+  ForceScore mainTruthScore() const { return main_truth_score_.result(); }
+  ForceScore shadowTruthScore() const { return shadow_truth_score_.result(); }
   std::uint64_t estimateSamples() const { return estimate_samples_; }
   const std::vector<ComplianceRecord>& compliance() const { return compliance_; }
   std::uint64_t complianceDropped() const { return compliance_dropped_; }
@@ -81,7 +85,9 @@ class LogDrain {
   int node_count_[kJoints];
   CsvFile control_csv_, params_csv_;
   ForceScoreAccumulator main_score_, shadow_score_;
+  ForceScoreAccumulator main_truth_score_, shadow_truth_score_;  // reference = the projected truth
   std::uint64_t estimate_samples_ = 0;
+  std::uint64_t truth_samples_ = 0;
   std::vector<ComplianceRecord> compliance_;
   std::uint64_t compliance_dropped_ = 0;
   std::thread thread_;

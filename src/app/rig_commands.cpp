@@ -15,7 +15,7 @@ namespace {
 std::unique_ptr<Backend> readRigBackend(const CliOptions& options, LoadedConfig* loaded, int* exit_code) {
   spdlog::set_pattern("%Y-%m-%d %H:%M:%S.%e [%^%l%$] %v");
   try {
-    loadConfig(options.config_path, options.overrides, loaded);
+    loadConfig(options.config_paths, options.overrides, loaded);
     return readBackend(loaded);
   } catch (const ConfigError& e) {
     spdlog::error("{}", e.what());

@@ -132,6 +132,13 @@ Json forceEstimateJson(const RunSummaryInputs& in) {
   j["zero_force_rms_n"] = axes(main.zero_force_rms_n);
   j["main"] = scoreJson(main, est.main);
   if (est.shadow != EstimatorKind::kNone) j["shadow"] = scoreJson(in.logs.shadowScore(), est.shadow);
+  if (in.logs.hasTruthScores()) {  // simulation with the JR3 as the reference: also against the truth
+    Json t;
+    t["reference"] = "sim_truth";
+    t["main"] = scoreJson(in.logs.mainTruthScore(), est.main);
+    if (est.shadow != EstimatorKind::kNone) t["shadow"] = scoreJson(in.logs.shadowTruthScore(), est.shadow);
+    j["truth"] = t;
+  }
   return j;
 }
 
@@ -266,6 +273,7 @@ std::string summaryJson(const RunSummaryInputs& in) {
   if (st.faults != kFaultNone) s["fault"] = faultText(st);
   if (!in.outcome.stop_detail.empty()) s["stop"] = in.outcome.stop_detail;
   s["config"] = in.cfg.source_file;
+  s["config_files"] = in.cfg.source_files;
   s["backend"] = in.backend_name;
   s["clock"] = in.cfg.realtime_clock ? "realtime" : "virtual";
   s["sim_time_s"] = in.cycle.timeS();
@@ -321,6 +329,7 @@ std::string summaryJson(const RunSummaryInputs& in) {
   s["excitation"] = excitationJson(in.plan);
   s["rbf_out_of_range_visits"] = {controller.rbf(0).outOfRangeVisits(), controller.rbf(1).outOfRangeVisits()};
   s["output_clamped_cycles"] = st.clamped_cycles;
+  s["dither"] = {{"cycles", st.dither_cycles}, {"capped_cycles", st.dither_capped_cycles}};
   s["encoder_rereads"] = st.encoder_rereads;
   s["encoder_glitches_kept"] = st.encoder_glitches_kept;
   s["pinv_damped_cycles"] = st.pinv_damped_cycles;

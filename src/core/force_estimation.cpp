@@ -28,7 +28,8 @@ Vec2 frictionOf(const LearnedModel& model, const Vec2& dq) {
 // Off, or every bound of the window positive (the acceleration bound may be 0).
 bool usableReversalHold(const ReversalHoldSettings& s) {
   return !s.enabled || (s.approach_velocity_rad_s > 0.0 && s.leave_velocity_rad_s > 0.0 &&
-                        s.min_acceleration_rad_s2 >= 0.0 && s.max_s > 0.0);
+                        s.min_acceleration_rad_s2 >= 0.0 && s.max_s > 0.0 && s.max_s <= kMaxReversalHoldS &&
+                        s.release_nm.minCoeff() >= 0.0);
 }
 
 }  // namespace
@@ -47,6 +48,7 @@ bool ResidualEstimator::configure(const EllipticSpec& filter, double rate_hz, co
   for (int i = 0; i < kJoints; ++i) {
     accel_filter_[i].configure(coefficients_);
     residual_filter_[i].configure(coefficients_);
+    unheld_filter_[i].configure(coefficients_);
   }
   started_ = false;
   return true;
@@ -56,11 +58,14 @@ void ResidualEstimator::reset(const Vec2& residual0) noexcept {
   for (int i = 0; i < kJoints; ++i) {
     accel_filter_[i].reset(0.0);
     residual_filter_[i].reset(residual0[i]);
+    unheld_filter_[i].reset(residual0[i]);
   }
   ddq_filtered_.setZero();
   residual_raw_ = residual0;
   output_ = residual0;
+  unheld_ = residual0;
   hold_cycles_[0] = hold_cycles_[1] = 0;
+  released_[0] = released_[1] = false;
   started_ = true;
 }
 
@@ -79,9 +84,18 @@ Vec2 ResidualEstimator::update(const LearnedModel& model, const Vec2& q, const V
     // Through a reversal the filter is fed its own last output (ReversalHoldSettings); a
     // window that outlasts max_s is a rest, and the raw residual resumes. Fed back so, the
     // default design has one pole at z = 1 (the held value) and the rest inside |z| < 0.995.
+    // The same filter on the raw residual, never held: it ends a hold early when it leaves
+    // release_nm around the held value (a real force arrived inside the window).
+    unheld_[i] = unheld_filter_[i].filter(residual_raw_[i]);
     const bool window = inReversalWindow(hold_, dq_desired[i], ddq_desired[i]);
     hold_cycles_[i] = window ? hold_cycles_[i] + 1 : 0;
-    const bool hold = window && hold_cycles_[i] <= max_hold_cycles_;
+    if (!window) released_[i] = false;
+    bool hold = window && hold_cycles_[i] <= max_hold_cycles_ && !released_[i];
+    if (hold && hold_.release_nm[i] > 0.0 && std::abs(unheld_[i] - output_[i]) > hold_.release_nm[i]) {
+      released_[i] = true;  // until the window is left
+      hold = false;
+    }
+    holding_[i] = hold;
     output_[i] = residual_filter_[i].filter(hold ? output_[i] : residual_raw_[i]);
   }
   return output_;
@@ -113,7 +127,9 @@ bool MomentumObserver::configure(const MomentumObserverSettings& settings, doubl
 }
 
 void MomentumObserver::reset(const LearnedModel& model, const Vec2& q, const Vec2& dq) noexcept {
-  const Vec2 f = friction(model, dq);
+  const Vec2 f = friction(model, dq, settings_.friction_velocity == FrictionVelocity::kByMotion
+                                          ? 0.0
+                                          : settings_.reversal_ramp_rad_s);
   for (int i = 0; i < kJoints; ++i) {
     velocity_filter_[i].reset(dq[i]);
     friction_filter_[i].reset(f[i]);
@@ -124,11 +140,11 @@ void MomentumObserver::reset(const LearnedModel& model, const Vec2& q, const Vec
   r_.setZero();
   hold_cycles_[0] = hold_cycles_[1] = 0;
   tail_left_[0] = tail_left_[1] = 0;
+  released_[0] = released_[1] = false;
   started_ = true;
 }
 
-Vec2 MomentumObserver::friction(const LearnedModel& model, const Vec2& v) const noexcept {
-  const double w = settings_.reversal_ramp_rad_s;
+Vec2 MomentumObserver::friction(const LearnedModel& model, const Vec2& v, double w) const noexcept {
   if (!(w > 0.0) || model.controller == nullptr) return frictionOf(model, v);
   // The step's value is taken where it acts (at least band_low), then scaled by |v| / w.
   const double probe = std::max(w, model.controller->settings().hinge.band_low_rad_s);
@@ -155,18 +171,30 @@ Vec2 MomentumObserver::update(const LearnedModel& model, const Vec2& q, const Ve
   // dq and the torque pass the same low-pass, so that the integral of beta and the
   // momentum H dq_f see the same lag: otherwise every torque ripple the filtered momentum
   // cannot follow yet (chatter under the one-cycle command delay) shows up in r.
-  const bool measured_friction = settings_.friction_velocity == FrictionVelocity::kMeasured;
-  const Vec2 f_measured = measured_friction ? friction(model, dq) : Vec2::Zero();
+  // f_hat (FrictionVelocity): of the measured dq then low-passed, or of the low-passed dq;
+  // by_motion picks per joint, the first while the nominal moves (kept warm at rest too).
+  const FrictionVelocity mode = settings_.friction_velocity;
+  const bool by_motion = mode == FrictionVelocity::kByMotion;
+  const double ramp = settings_.reversal_ramp_rad_s;
+  const bool measured_path = mode != FrictionVelocity::kFiltered;
+  const Vec2 f_measured = measured_path ? friction(model, dq, by_motion ? 0.0 : ramp) : Vec2::Zero();
   Vec2 dq_f, f, tau_f = tau;
   for (int i = 0; i < kJoints; ++i) {
     dq_f[i] = velocity_filter_[i].filter(dq[i]);
-    if (measured_friction) f[i] = friction_filter_[i].filter(f_measured[i]);  // the same low-pass
+    if (measured_path) f[i] = friction_filter_[i].filter(f_measured[i]);  // the same low-pass
     if (settings_.filter_torque) {
       if (torque_reset_pending_) torque_filter_[i].reset(tau[i]);
       tau_f[i] = torque_filter_[i].filter(tau[i]);
     }
   }
-  if (!measured_friction) f = friction(model, dq_f);
+  if (!measured_path) {
+    f = friction(model, dq_f, ramp);
+  } else if (by_motion) {
+    const Vec2 f_rest = friction(model, dq_f, ramp);
+    for (int i = 0; i < kJoints; ++i) {
+      if (dq_desired[i] == 0.0 && ddq_desired[i] == 0.0) f[i] = f_rest[i];  // the nominal rests: a hold
+    }
+  }
   torque_reset_pending_ = false;
   const Vec9& a = model.aHat();
   const Vec2 p = inertiaMatrix(a, q) * dq_f;
@@ -177,9 +205,11 @@ Vec2 MomentumObserver::update(const LearnedModel& model, const Vec2& q, const Ve
     const bool window = inReversalWindow(hold_, dq_desired[i], ddq_desired[i]);
     if (window) {
       ++hold_cycles_[i];
-      tail_left_[i] = hold_cycles_[i] <= max_hold_cycles_ ? hold_tail_cycles_ : 0;
+      tail_left_[i] = hold_cycles_[i] <= max_hold_cycles_ && !released_[i] ? hold_tail_cycles_ : 0;
+      if (released_[i]) hold_cycles_[i] = max_hold_cycles_ + 1;  // let go until the window ends
     } else {
       hold_cycles_[i] = 0;
+      released_[i] = false;
       if (tail_left_[i] > 0) --tail_left_[i];
     }
     if ((window && hold_cycles_[i] <= max_hold_cycles_) || (!window && tail_left_[i] > 0)) {

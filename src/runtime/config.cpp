@@ -61,7 +61,8 @@ void readState(const YamlSection& s, JointStateSettings* st) {
   st->velocity_smoothing = s.number("velocity_smoothing", st->velocity_smoothing, Range{0.0, 1.0, false});
   if (st->velocity_smoothing >= 1.0) s.fail("velocity_smoothing", "must be below 1");
   st->glitch_accel_limit_rad_s2 = s.number("glitch_accel_limit_rad_s2", st->glitch_accel_limit_rad_s2, Range::positive());
-  st->glitch_max_rereads = s.integer("glitch_max_rereads", st->glitch_max_rereads, Range::between(0, 16));
+  // At most 4 re-reads per joint and cycle: each is a DAQ round trip inside the period.
+  st->glitch_max_rereads = s.integer("glitch_max_rereads", st->glitch_max_rereads, Range::between(0, 4));
   st->glitch_is_motion = s.choice("glitch_response", st->glitch_is_motion ? "motion" : "fault", {"fault", "motion"}) ==
                          "motion";
   s.finish();
@@ -77,7 +78,8 @@ PdGains readGains(const YamlSection& s, const PdGains& fallback) {
   return g;
 }
 
-void readController(const YamlSection& s, double rate_hz, ControllerSettings* c, Vec9* initial_a_hat) {
+void readController(const YamlSection& s, double rate_hz, ControllerSettings* c, Vec9* initial_a_hat,
+                    bool* dither_on_hardware) {
   c->train = readGains(s.section("train"), c->train);
   c->test = readGains(s.section("test"), c->test);
   c->deadzone_phi = s.number("deadzone_phi", c->deadzone_phi, Range{0.0, 0.1, true});
@@ -117,6 +119,7 @@ void readController(const YamlSection& s, double rate_hz, ControllerSettings* c,
   c->dither.frequency_hz = dither.number("frequency_hz", c->dither.frequency_hz, Range{0.0, 0.45 * rate_hz, true});
   c->dither.moving = dither.boolean("moving", c->dither.moving);
   c->dither.hinge_fraction = dither.number("hinge_fraction", c->dither.hinge_fraction, Range::between(0.0, 5.0));
+  *dither_on_hardware = dither.boolean("allow_on_hardware", false);
   dither.finish();
   s.finish();
 }
@@ -256,10 +259,13 @@ void readEstimator(const YamlSection& s, double rate_hz, EstimatorSettings* e) {
   e->momentum.align_torque = m.boolean("align_torque", e->momentum.align_torque);
   e->momentum.reversal_hold = m.boolean("reversal_hold", e->momentum.reversal_hold);
   const bool measured = e->momentum.friction_velocity == FrictionVelocity::kMeasured;
-  e->momentum.friction_velocity = m.choice("friction_velocity", measured ? "measured" : "filtered",
-                                           {"measured", "filtered"}) == "measured"
-                                      ? FrictionVelocity::kMeasured
-                                      : FrictionVelocity::kFiltered;
+  const std::string fv = m.choice(
+      "friction_velocity",
+      e->momentum.friction_velocity == FrictionVelocity::kByMotion ? "by_motion" : measured ? "measured" : "filtered",
+      {"measured", "filtered", "by_motion"});
+  e->momentum.friction_velocity = fv == "measured"    ? FrictionVelocity::kMeasured
+                                  : fv == "by_motion" ? FrictionVelocity::kByMotion
+                                                      : FrictionVelocity::kFiltered;
   m.finish();
   const YamlSection rh = s.section("reversal_hold");
   ReversalHoldSettings& hold = e->reversal_hold;
@@ -270,7 +276,8 @@ void readEstimator(const YamlSection& s, double rate_hz, EstimatorSettings* e) {
   hold.leave_velocity_rad_s = hv[1];
   hold.min_acceleration_rad_s2 =
       rh.number("min_acceleration_rad_s2", hold.min_acceleration_rad_s2, Range::nonNegative());
-  hold.max_s = rh.number("max_s", hold.max_s, Range{0.0, 60.0, true});
+  hold.max_s = rh.number("max_s", hold.max_s, Range{0.0, kMaxReversalHoldS, true});
+  hold.release_nm = rh.vec2("release_nm", hold.release_nm, Range::nonNegative());
   rh.finish();
   const YamlSection t = s.section("threshold");
   ThresholdSettings& th = e->post.threshold;
@@ -323,6 +330,7 @@ void readFts(const YamlSection& s, FtsConfig* f) {
 
 void readCompliance(const YamlSection& s, ComplianceSettings* c) {
   c->enabled = s.boolean("enabled", c->enabled);
+  c->allow_estimator_reversal_hold = s.boolean("allow_estimator_reversal_hold", c->allow_estimator_reversal_hold);
   c->source = s.choice("source", "sensor", {"sensor", "estimate"}) == "estimate" ? ComplianceSource::kEstimate
                                                                                 : ComplianceSource::kSensor;
   AdmittanceSettings& a = c->admittance;
@@ -423,9 +431,20 @@ std::string phaseTypeName(PhaseType type) {
 }
 
 void loadConfig(const std::string& path, const std::vector<std::string>& overrides, LoadedConfig* out) {
+  loadConfig(std::vector<std::string>{path}, overrides, out);
+}
+
+void loadConfig(const std::vector<std::string>& paths, const std::vector<std::string>& overrides, LoadedConfig* out) {
+  if (paths.empty()) throw ConfigError("no configuration given: use --config FILE");
   out->source = ConfigSource{};
-  out->source.file = path;
-  out->root = loadYamlFile(path);
+  out->source.files = paths;
+  // Composition (issue 17): each later file overrides the earlier ones key by key.
+  out->root = loadYamlFile(paths.front());
+  for (std::size_t i = 1; i < paths.size(); ++i) {
+    const YAML::Node overlay = loadYamlFile(paths[i]);
+    mergeOverlay(out->root, overlay, static_cast<int>(i), out->source);
+  }
+  const std::string path = out->source.fileList();
   for (const std::string& o : overrides) applyOverride(out->root, o, out->source);
 
   Config& cfg = out->config;
@@ -436,6 +455,7 @@ void loadConfig(const std::string& path, const std::vector<std::string>& overrid
     std::swap(cfg, defaults);
   }
   cfg.source_file = path;
+  cfg.source_files = paths;
   YamlSection top(out->source, out->root, "", out->source.effective);
   const int version = top.integer("armd_config", kConfigSchemaVersion, Range::between(1, 1000));
   if (version != kConfigSchemaVersion) {
@@ -446,7 +466,7 @@ void loadConfig(const std::string& path, const std::vector<std::string>& overrid
   readArm(top.section("arm"), &cfg.arm);
   readState(top.section("state_estimation"), &cfg.state);
   const YamlSection controller = top.section("controller");
-  readController(controller, cfg.run.rate_hz, &cfg.controller, &cfg.initial_a_hat);
+  readController(controller, cfg.run.rate_hz, &cfg.controller, &cfg.initial_a_hat, &cfg.dither_on_hardware);
   // The starting model must not ask for more than the drives give at any pose: its gravity
   // torque is at most |a8| + |a9| on joint 1 and |a9| on joint 2.
   const double start_gravity_nm[kJoints] = {std::abs(cfg.initial_a_hat[7]) + std::abs(cfg.initial_a_hat[8]),
@@ -498,13 +518,22 @@ void loadConfig(const std::string& path, const std::vector<std::string>& overrid
   cfg.fts.processing.pinv_min_singular_m = cfg.estimator.post.pinv_min_singular_m;
   cfg.fts.processing.pinv_damping_m = cfg.estimator.post.pinv_damping_m;
   if (cfg.estimator.enabled && cfg.estimator.reference == ForceReference::kSensor && !cfg.fts.enabled) {
-    throw ConfigError(path + ": estimator.reference: 'sensor' needs fts.enabled: true");
+    throw ConfigError(out->source.fileOf("estimator.reference") + ": estimator.reference: 'sensor' needs fts.enabled: true");
   }
 
   const YamlSection safety = top.section("safety");
   cfg.safety.max_tracking_error_rad =
       safety.number("max_tracking_error_rad", cfg.safety.max_tracking_error_rad, Range{0.0, 2.0, true});
   cfg.safety.max_saturated_s = safety.number("max_saturated_s", cfg.safety.max_saturated_s, Range{0.0, 1.0, true});
+  cfg.safety.saturation_window_s =
+      safety.number("saturation_window_s", cfg.safety.saturation_window_s, Range{0.0, 10.0, true});
+  if (cfg.safety.saturation_window_s < cfg.safety.max_saturated_s) {
+    safety.fail("saturation_window_s", "must not be below safety.max_saturated_s");
+  }
+  if (cfg.safety.saturation_window_s * cfg.run.rate_hz > static_cast<double>(kMaxSaturationWindowCycles)) {
+    safety.fail("saturation_window_s", "at most " + std::to_string(kMaxSaturationWindowCycles) +
+                                           " cycles at run.rate_hz");
+  }
   cfg.safety.brake_decel_rad_s2 =
       safety.number("brake_decel_rad_s2", cfg.safety.brake_decel_rad_s2, Range{0.0, 20.0, true});
   cfg.safety.max_speed_rad_s = safety.number("max_speed_rad_s", cfg.safety.max_speed_rad_s, Range{0.0, 10.0, true});
@@ -523,17 +552,33 @@ void loadConfig(const std::string& path, const std::vector<std::string>& overrid
     out->jr3_node = out->root["hal"]["jr3"];
   }
 
+  // What the rig-like tuning added, on the real arm only where a key says so (issue 17).
+  const DitherSettings& dither = cfg.controller.dither;
+  const bool dithers = dither.amplitude_nm.maxCoeff() > 0.0 || dither.hinge_fraction > 0.0;
+  if (!simulated && dithers && cfg.estimator.enabled && !cfg.dither_on_hardware) {
+    throw ConfigError(out->source.fileOf("controller.dither") +
+                      ": controller.dither: a torque dither on hal.backend " + cfg.backend +
+                      " shakes the real arm; set controller.dither.allow_on_hardware: true to allow it");
+  }
+  if (!simulated && cfg.compliance.enabled && cfg.compliance.source == ComplianceSource::kEstimate &&
+      cfg.estimator.reversal_hold.enabled && !cfg.compliance.allow_estimator_reversal_hold) {
+    throw ConfigError(out->source.fileOf("estimator.reversal_hold") +
+                      ": estimator.reversal_hold: with compliance on the estimate on hal.backend " + cfg.backend +
+                      " the held estimate can hide a real force for up to max_s; set "
+                      "compliance.allow_estimator_reversal_hold: true to allow it");
+  }
   if (!simulated && cfg.estimator.enabled && cfg.estimator.reference == ForceReference::kSimTruth) {
-    throw ConfigError(path + ": estimator.reference: 'sim_truth' exists only in simulation; use sensor or none");
+    throw ConfigError(out->source.fileOf("estimator.reference") +
+                      ": estimator.reference: 'sim_truth' exists only in simulation; use sensor or none");
   }
   if (!simulated && out->root["sim"] && !out->root["sim"].IsNull()) {
-    throw ConfigError(path + ":" + std::to_string(out->root["sim"].Mark().line + 1) +
+    throw ConfigError(out->source.fileOf("sim") + ":" + std::to_string(out->root["sim"].Mark().line + 1) +
                       ": sim: a simulation section in a configuration for hal.backend " + cfg.backend);
   }
   top.raw("sim");
   out->sim_node = out->root["sim"];
   if (cfg.backend != "mujoco" && out->root["mujoco"] && !out->root["mujoco"].IsNull()) {
-    throw ConfigError(path + ":" + std::to_string(out->root["mujoco"].Mark().line + 1) +
+    throw ConfigError(out->source.fileOf("mujoco") + ":" + std::to_string(out->root["mujoco"].Mark().line + 1) +
                       ": mujoco: a MuJoCo section in a configuration for hal.backend " + cfg.backend);
   }
   top.raw("mujoco");

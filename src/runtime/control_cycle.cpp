@@ -54,6 +54,9 @@ bool ControlCycle::configure(std::string* error) {
   params_every_ = static_cast<std::uint64_t>(std::llround(rate * config_.run.params_log_period_s));
   if (params_every_ < 1) params_every_ = 1;
   max_saturated_cycles_ = static_cast<std::uint64_t>(std::ceil(config_.safety.max_saturated_s * rate));
+  saturation_window_cycles_ = std::min<std::uint64_t>(
+      kMaxSaturationWindowCycles,
+      std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(config_.safety.saturation_window_s * rate))));
   compliance_every_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(rate / 100.0)));
   training_phase_ = -1;
   for (int i = 0; i < config_.plan.count && training_phase_ < 0; ++i) {
@@ -94,8 +97,10 @@ void ControlCycle::start() noexcept {
   sample_deadlines_.reset();
   recorder_.clear();
   steps_ = 0;
+  saturation_ring_pos_ = 0;
   for (int i = 0; i < kJoints; ++i) {
     saturated_cycles_[i] = 0;
+    saturation_ring_[i].reset();
     stats_.train_dq_d_min[i] = std::numeric_limits<double>::infinity();
     stats_.train_dq_d_max[i] = -std::numeric_limits<double>::infinity();
   }
@@ -263,6 +268,7 @@ CycleStatus ControlCycle::stepOnce() noexcept {
       er.f_reference_n[k] = f_reference_[k];
       er.f_main_n[k] = f_main_[k];
       er.f_shadow_n[k] = f_shadow_[k];
+      er.f_truth_n[k] = f_truth_projected_[k];
     }
     estimate_log_->tryPush(er);
   }
@@ -297,11 +303,25 @@ CycleStatus ControlCycle::stepOnce() noexcept {
   state.dq = estimator_.dq();
   state.dt_s = dt;
   ControlOutput out = controller_.update(state, desired, mode, adapting);
+  // The dither (controller.dither) serves the estimators in a planned test hold: never in
+  // training, in an operator hold or retrain (an override), or without an estimator.
   const DitherSettings& dither = config_.controller.dither;
   const bool dithered_phase = phase.type == PhaseType::kHold || (dither.moving && phase.type == PhaseType::kSinusoids);
-  if (dithered_phase && mode == ControlMode::kTest && !adapting &&
-      (dither.amplitude_nm.maxCoeff() > 0.0 || dither.hinge_fraction > 0.0)) {
+  bool dither_capped[kJoints] = {false, false};
+  if (dithered_phase && mode == ControlMode::kTest && !adapting && config_.estimator.enabled &&
+      !trajectory_.overrideActive() && (dither.amplitude_nm.maxCoeff() > 0.0 || dither.hinge_fraction > 0.0)) {
     out.torque_nm += controller_.ditherTorque(t_s_);
+    ++stats_.dither_cycles;
+    for (int i = 0; i < kJoints; ++i) {  // the sum stays below the drive's clamp
+      const DriveConstants& d = config_.arm.drive[i];
+      const double cap_nm =
+          kDitherCommandCapFraction * d.output_limit_v * d.km_nm_per_a * d.gear * d.command_a_per_v;
+      if (std::abs(out.torque_nm[i]) > cap_nm) {
+        out.torque_nm[i] = std::copysign(cap_nm, out.torque_nm[i]);
+        dither_capped[i] = true;
+      }
+    }
+    if (dither_capped[0] || dither_capped[1]) ++stats_.dither_capped_cycles;
   }
   rec.phase = phase_;
   rec.adapting = adapting ? 1 : 0;
@@ -334,12 +354,21 @@ CycleStatus ControlCycle::stepOnce() noexcept {
     const CommandVolts cv = torqueToVolts(config_.arm.drive[i], out.torque_nm[i]);
     volts[i] = cv.volts;
     clamped = clamped || cv.clamped;
-    saturated_cycles_[i] = cv.clamped ? saturated_cycles_[i] + 1 : 0;
+    // Saturated cycles counted over a sliding window, so an output that clips on every
+    // peak of an oscillation (a clipped dither) trips the stop like one stuck at its limit.
+    const bool saturated = cv.clamped || dither_capped[i];
+    const std::size_t slot = static_cast<std::size_t>(saturation_ring_pos_ % saturation_window_cycles_);
+    if (saturation_ring_[i][slot]) --saturated_cycles_[i];
+    saturation_ring_[i][slot] = saturated;
+    if (saturated) ++saturated_cycles_[i];
     if (saturated_cycles_[i] > max_saturated_cycles_) {
-      return fault(kFaultSaturation, i, "output at its limit for safety.max_saturated_s (stuck encoder or blocked joint?)",
+      return fault(kFaultSaturation, i,
+                   "output at its limit for safety.max_saturated_s within safety.saturation_window_s (stuck encoder, "
+                   "blocked joint or clipped dither?)",
                    0, CycleStatus::kSafetyStop);
     }
   }
+  ++saturation_ring_pos_;
   rec.command_v[0] = volts[0];
   rec.command_v[1] = volts[1];
   rec.clamped = clamped ? 1 : 0;
@@ -390,8 +419,10 @@ bool ControlCycle::estimateForce(const RawInputs& in, const Vec2& tau_meas, cons
     f_sensor_ = processFts(config_.fts.processing, in.fts_raw, estimator_.q(), j).projected_n;
   }
   if (!hal_.trueExternalForce(f_true_)) f_true_.setConstant(std::numeric_limits<double>::quiet_NaN());
+  // The truth, projected by (3-6), where the plant knows it (NaN on the rig).
+  f_truth_projected_ = projectOntoJointSpace(j, f_true_, est.post.pinv_min_singular_m, est.post.pinv_damping_m);
   if (est.reference == ForceReference::kSimTruth) {
-    f_reference_ = projectOntoJointSpace(j, f_true_, est.post.pinv_min_singular_m, est.post.pinv_damping_m);  // (3-6)
+    f_reference_ = f_truth_projected_;
   } else if (est.reference == ForceReference::kSensor) {
     f_reference_ = f_sensor_;
   }
@@ -400,6 +431,9 @@ bool ControlCycle::estimateForce(const RawInputs& in, const Vec2& tau_meas, cons
   const LearnedModel model{&controller_};
   tau_residual_ = residual_.update(model, estimator_.q(), estimator_.dq(), estimator_.ddqRaw(), tau_meas, desired.dq,
                                   desired.ddq);
+  for (int i = 0; i < kJoints; ++i) {
+    if (residual_.released(i)) momentum_.releaseHold(i);  // a real force arrived in the reversal window
+  }
   tau_momentum_ = momentum_.update(model, estimator_.q(), estimator_.dq(), tau_meas, dt, desired.dq, desired.ddq);
   auto pick = [&](EstimatorKind kind) { return kind == EstimatorKind::kResidual ? tau_residual_ : tau_momentum_; };
   stages_main_ = post_main_.update(pick(est.main), desired.dq, j);

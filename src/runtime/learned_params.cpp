@@ -64,7 +64,7 @@ void saveLearnedParams(const std::string& path, const LearnedParams& params) {
 LearnedParams loadLearnedParams(const std::string& path) {
   YAML::Node root = loadYamlFile(path, kMaxParamsFileBytes);
   ConfigSource source;
-  source.file = path;
+  source.files = {path};
   YamlSection top(source, root, "", source.effective);
   LearnedParams p;
   if (!top.has("armd_learned_params")) top.fail("armd_learned_params", "missing: not an armd learned-parameter file");

@@ -38,7 +38,7 @@ std::string YamlSection::where(const std::string& key) const {
   if (n && n.Mark().line >= 0) line = n.Mark().line;
   else if (node_ && node_.Mark().line >= 0) line = node_.Mark().line;
   std::ostringstream out;
-  out << source_.file;
+  out << source_.fileOf(name);
   if (line >= 0) out << ":" << line + 1;
   out << ": " << name;
   if (!inner_set.empty()) out << " (with --set " << inner_set << ")";
@@ -273,7 +273,7 @@ void YamlSection::finish() const {
     const std::string key = printableText(it->first.Scalar());
     const std::string name = dotted(key);
     // The --set that brought this key (itself or a map above it), else the file and line.
-    std::string origin = source_.file + ":" + std::to_string(it->first.Mark().line + 1) + ": " + name;
+    std::string origin = source_.fileOf(name) + ":" + std::to_string(it->first.Mark().line + 1) + ": " + name;
     for (const std::string& set : source_.overridden) {
       if (name == set) origin = "--set " + set;
       else if (name.rfind(set + ".", 0) == 0) origin = "--set " + set + ": " + name;
@@ -281,6 +281,76 @@ void YamlSection::finish() const {
     if (!seen.insert(key).second) throw ConfigError(origin + ": key given twice");
     if (!used_.count(key)) throw ConfigError(origin + ": unknown key (see docs/config.md for the schema)");
   }
+}
+
+const std::string& ConfigSource::fileOf(const std::string& dotted) const {
+  static const std::string kNone = "(no file)";
+  if (files.empty()) return kNone;
+  for (std::string key = dotted;;) {
+    const auto it = origin.find(key);
+    if (it != origin.end()) return files[static_cast<std::size_t>(it->second)];
+    const auto dot = key.rfind('.');
+    if (dot == std::string::npos) break;
+    key.resize(dot);
+  }
+  return files.front();
+}
+
+std::string ConfigSource::fileList() const {
+  std::string out;
+  for (const std::string& f : files) out += (out.empty() ? "" : " + ") + f;
+  return out;
+}
+
+namespace {
+
+const char* kindName(const YAML::Node& n) {
+  return n.IsMap() ? "map of keys" : n.IsSequence() ? "list" : "single value";
+}
+
+int kindOf(const YAML::Node& n) { return n.IsMap() ? 0 : n.IsSequence() ? 1 : 2; }
+
+// Records that `file_index` gave `dotted` and everything below it.
+void setOrigin(ConfigSource& source, const std::string& dotted, int file_index) {
+  const std::string prefix = dotted + ".";
+  for (auto it = source.origin.lower_bound(prefix); it != source.origin.end() && it->first.rfind(prefix, 0) == 0;) {
+    it = source.origin.erase(it);
+  }
+  source.origin[dotted] = file_index;
+}
+
+void mergeMap(YAML::Node base, const YAML::Node& overlay, const std::string& path, int file_index,
+              ConfigSource& source) {
+  for (auto it = overlay.begin(); it != overlay.end(); ++it) {
+    const std::string key = it->first.Scalar();
+    const std::string dotted = path.empty() ? key : path + "." + key;
+    YAML::Node existing;
+    for (auto b = base.begin(); b != base.end(); ++b) {
+      if (b->first.IsScalar() && b->first.Scalar() == key) existing = b->second;
+    }
+    const YAML::Node value = it->second;
+    if (existing && !existing.IsNull() && !value.IsNull()) {
+      if (existing.IsMap() && value.IsMap()) {
+        mergeMap(existing, value, dotted, file_index, source);
+        continue;
+      }
+      if (kindOf(existing) != kindOf(value)) {
+        throw ConfigError(source.files[static_cast<std::size_t>(file_index)] + ":" +
+                          std::to_string(value.Mark().line + 1) + ": " + printableText(dotted) + ": a " +
+                          kindName(value) + " here, but a " + kindName(existing) + " in " + source.fileOf(dotted) +
+                          ":" + std::to_string(existing.Mark().line + 1) +
+                          " (a later --config replaces a value or list, and merges a map, only with its own kind)");
+      }
+    }
+    base[key] = value;
+    setOrigin(source, dotted, file_index);
+  }
+}
+
+}  // namespace
+
+void mergeOverlay(YAML::Node base, const YAML::Node& overlay, int file_index, ConfigSource& source) {
+  mergeMap(base, overlay, "", file_index, source);
 }
 
 namespace {

@@ -36,6 +36,9 @@ struct DitherSettings {
   // amplitude, so the dither follows the stiction the controller has learned.
   double hinge_fraction = 0.0;
 };
+// The dither plus the control torque is capped at this fraction of the drive's limit, so
+// that the dither never drives the output into its clamp (the cap's cycles are counted).
+constexpr double kDitherCommandCapFraction = 0.9;
 
 struct ControllerSettings {
   PdGains train;                               // Table A.2, training

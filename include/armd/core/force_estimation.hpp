@@ -53,8 +53,13 @@ struct ReversalHoldSettings {
   double approach_velocity_rad_s = 0.006;  // window edge before the reversal [rad/s]
   double leave_velocity_rad_s = 0.003;     // window edge after it [rad/s]
   double min_acceleration_rad_s2 = 0.005;  // |ddq_d| at least this: passing through, not resting
-  double max_s = 0.5;                      // longest single hold [s]
+  double max_s = 0.5;                      // longest single hold [s] (at most kMaxReversalHoldS)
+  // A hold ends early when the never-held residual (the raw residual through its own copy
+  // of the filter) leaves this band around the held value [N m]: a real force arriving
+  // inside the window is seen. 0 = never released early.
+  Vec2 release_nm = Vec2::Zero();
 };
+constexpr double kMaxReversalHoldS = 0.5;
 
 // True if joint motion (dq_d, ddq_d) is inside a reversal window of s.
 bool inReversalWindow(const ReversalHoldSettings& s, double dq_desired, double ddq_desired) noexcept;
@@ -76,12 +81,21 @@ class ResidualEstimator {
   const Vec2& filteredAcceleration() const { return ddq_filtered_; }
   const Vec2& rawResidual() const { return residual_raw_; }
   const SosCoefficients& coefficients() const { return coefficients_; }
-  bool holding(int joint) const { return hold_cycles_[joint] > 0 && hold_cycles_[joint] <= max_hold_cycles_; }
+  // Held in the last update (a reversal window, within max_s, not released).
+  bool holding(int joint) const { return holding_[joint]; }
+  // The hold of this window was ended early by ReversalHoldSettings::release_nm.
+  bool released(int joint) const { return released_[joint]; }
+  // The filtered residual that is never held (the detection path).
+  const Vec2& unheldResidual() const { return unheld_; }
 
  private:
   SosCoefficients coefficients_;
   SosFilter accel_filter_[kJoints];
   SosFilter residual_filter_[kJoints];
+  SosFilter unheld_filter_[kJoints];
+  bool holding_[kJoints] = {false, false};
+  bool released_[kJoints] = {false, false};
+  Vec2 unheld_ = Vec2::Zero();
   ReversalHoldSettings hold_;
   long max_hold_cycles_ = 0;
   long hold_cycles_[kJoints] = {0, 0};  // cycles into the current hold, 0 = not holding
@@ -97,7 +111,10 @@ class ResidualEstimator {
 //   kMeasured: f_hat(dq), then the low-pass of dq_f. On a joint that stick-slips while it
 //     tracks (the stiff test gains at a few counts per cycle) dq swings between about 0
 //     and twice its mean, and the friction acting is the mean of f(dq), not f of the mean dq.
-enum class FrictionVelocity { kMeasured, kFiltered };
+//   kByMotion: per joint, kFiltered (with the reversal ramp) while the nominal trajectory
+//     rests (dq_d = ddq_d = 0: a hold), kMeasured (without the ramp) while it moves: each
+//     choice where it was measured best (docs/config.md, section 10).
+enum class FrictionVelocity { kMeasured, kFiltered, kByMotion };
 
 struct MomentumObserverSettings {
   Vec2 gain_per_s = Vec2(150.0, 150.0);  // K_O: bandwidth of r, 1/K_O its time constant
@@ -136,9 +153,12 @@ class MomentumObserver {
               const Vec2& dt_s) noexcept {
     return update(model, q, dq, tau_actual, dt_s, Vec2::Zero(), Vec2::Zero());
   }
+  // Ends this joint's reversal hold until its window is left (the residual's release_nm
+  // saw a real force: ResidualEstimator::released).
+  void releaseHold(int joint) noexcept { released_[joint] = true; }
 
  private:
-  Vec2 friction(const LearnedModel& model, const Vec2& dq_f) const noexcept;
+  Vec2 friction(const LearnedModel& model, const Vec2& v, double ramp_rad_s) const noexcept;
 
   MomentumObserverSettings settings_;
   SosFilter velocity_filter_[kJoints];
@@ -149,6 +169,7 @@ class MomentumObserver {
   long hold_cycles_[kJoints] = {0, 0};
   long hold_tail_cycles_ = 0;
   long tail_left_[kJoints] = {0, 0};  // cycles the hold still lasts after its window
+  bool released_[kJoints] = {false, false};
   Vec2 tau_previous_ = Vec2::Zero();  // tau_actual of the last cycle (align_torque)
   Vec2 tau_smoothed_ = Vec2::Zero();  // its alpha-smoothed two-period average
   Vec2 p0_ = Vec2::Zero();

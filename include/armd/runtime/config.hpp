@@ -19,6 +19,7 @@
 namespace armd {
 
 constexpr int kConfigSchemaVersion = 1;
+constexpr int kMaxSaturationWindowCycles = 1 << 16;  // safety.saturation_window_s at run.rate_hz
 
 struct RunSettings {
   std::string name = "armd";
@@ -72,7 +73,10 @@ struct ParamsSettings {
 
 struct SafetySettings {
   double max_tracking_error_rad = 0.5;  // |q - q_d| beyond this -> safety stop
-  double max_saturated_s = 0.05;        // output at its limit this long -> safety stop (stuck encoder, blocked joint)
+  // Output at its limit (or at the dither's cap) for max_saturated_s in all, counted over the
+  // last saturation_window_s -> safety stop (stuck encoder, blocked joint, a clipped dither).
+  double max_saturated_s = 0.05;
+  double saturation_window_s = 0.2;
   double brake_decel_rad_s2 = 2.0;
   double max_speed_rad_s = 3.0;         // no planned phase may ask more of a joint
   double max_accel_rad_s2 = 20.0;      // operator hold/retrain: deceleration to rest from the current motion
@@ -104,16 +108,19 @@ enum class ComplianceSource { kSensor, kEstimate };
 struct ComplianceSettings {
   bool enabled = false;
   ComplianceSource source = ComplianceSource::kSensor;
+  bool allow_estimator_reversal_hold = false;  // on hardware, with source estimate and estimator.reversal_hold
   AdmittanceSettings admittance;  // links, soft limits and pinv guard filled from arm/estimator
 };
 
 struct Config {
-  std::string source_file;
+  std::string source_file;                 // the configuration's files, "a.yaml + b.yaml"
+  std::vector<std::string> source_files;   // the same, in order
   RunSettings run;
   ArmSettings arm;
   JointStateSettings state;
   ControllerSettings controller;
   Vec9 initial_a_hat = Vec9::Zero();
+  bool dither_on_hardware = false;      // controller.dither.allow_on_hardware
   PhasePlan plan;
   std::vector<std::string> phase_names;
   ExcitationSettings excitation;
@@ -138,9 +145,11 @@ struct LoadedConfig {
   YAML::Node mujoco_node;  // `mujoco`, parsed by the MuJoCo backend
 };
 
-// Reads the file, applies the --set overrides, validates everything but the backend
+// Reads the files (each later one overrides the earlier ones key by key: maps merge, lists
+// and scalars replace), applies the --set overrides, validates everything but the backend
 // sections (`sim`), which backendSection() hands to the backend's own parser.
 // Throws ConfigError naming file, line and key.
+void loadConfig(const std::vector<std::string>& paths, const std::vector<std::string>& overrides, LoadedConfig* out);
 void loadConfig(const std::string& path, const std::vector<std::string>& overrides, LoadedConfig* out);
 
 YamlSection simSection(LoadedConfig& loaded);

@@ -4,6 +4,8 @@
 // configure() and start() may allocate and fail; step() is noexcept and allocation-free.
 #pragma once
 
+#include <bitset>
+
 #include <cstdint>
 
 #include "armd/core/adaptive_controller.hpp"
@@ -43,6 +45,8 @@ enum FaultFlag : std::uint32_t {
 struct CycleStats {
   std::uint64_t cycles = 0;
   std::uint64_t clamped_cycles = 0;     // output limited by arm.output_limit_v
+  std::uint64_t dither_cycles = 0;      // a test hold's dither was added (controller.dither)
+  std::uint64_t dither_capped_cycles = 0;  // ... and the sum hit kDitherCommandCapFraction of the drive limit
   std::uint64_t encoder_rereads = 0;
   std::uint64_t encoder_glitches_kept = 0;  // implausible jumps still there after all re-reads
   double tracking_sq_sum[kJoints] = {0, 0};
@@ -164,6 +168,10 @@ class ControlCycle {
   bool last_adapting_ = false;
   bool last_test_mode_ = true;
   Vec2 last_e_ = Vec2::Zero();
+  // Saturated (clamped or dither-capped) cycles over the last saturation_window_s, per joint.
+  std::bitset<kMaxSaturationWindowCycles> saturation_ring_[kJoints];
+  std::uint64_t saturation_window_cycles_ = 600;
+  std::uint64_t saturation_ring_pos_ = 0;
   std::uint64_t saturated_cycles_[kJoints] = {0, 0};
   CycleStats stats_;
   DeadlinePolicy sample_deadlines_;
@@ -186,6 +194,7 @@ class ControlCycle {
   EstimateStages stages_main_, stages_shadow_;
   Vec3 f_main_ = Vec3::Zero(), f_shadow_ = Vec3::Zero();
   Vec3 f_reference_ = Vec3::Zero(), f_sensor_ = Vec3::Zero(), f_true_ = Vec3::Zero();
+  Vec3 f_truth_projected_ = Vec3::Zero();
 
   // Compliance.
   Admittance admittance_;

@@ -46,6 +46,7 @@ struct EstimateRecord {
   double f_reference_n[3];
   double f_main_n[3];
   double f_shadow_n[3];
+  double f_truth_n[3];  // the simulated truth projected by (3-6); NaN on the rig
 };
 static_assert(std::is_trivially_copyable_v<EstimateRecord>);
 

@@ -9,6 +9,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <limits>
+#include <map>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -34,11 +35,18 @@ struct Range {
   static Range between(double lo, double hi) { return {lo, hi, false}; }
 };
 
-// Shared by all sections of one configuration.
+// Shared by all sections of one configuration, which may be composed of several files
+// (`--config A --config B`: B overrides A key by key).
 struct ConfigSource {
-  std::string file;                       // path as given
-  std::set<std::string> overridden;       // dotted keys set with --set
+  std::vector<std::string> files;          // paths as given, in order
+  std::map<std::string, int> origin;       // dotted key -> index in files of the file that set it
+  std::set<std::string> overridden;        // dotted keys set with --set
   YAML::Node effective = YAML::Node(YAML::NodeType::Map);
+
+  // The file that gave a dotted key (the nearest recorded key above it; else the first file).
+  const std::string& fileOf(const std::string& dotted) const;
+  // The files joined for messages: "a.yaml" or "a.yaml + b.yaml".
+  std::string fileList() const;
 };
 
 class YamlSection {
@@ -87,6 +95,11 @@ class YamlSection {
 // a regular file of at most max_bytes holding one document, a map at the top, no tags, no
 // complex keys, no absurd nesting (issue 11). --set values are held to the same rules.
 YAML::Node loadYamlFile(const std::string& path, std::size_t max_bytes = kMaxConfigBytes);
+
+// Merges the overlay file `files[file_index]` into `base` (issue 17): maps merge key by key,
+// lists and scalars replace. A key that is a map in one file and a list or value in the
+// other is a ConfigError naming both files and lines.
+void mergeOverlay(YAML::Node base, const YAML::Node& overlay, int file_index, ConfigSource& source);
 
 // text with control characters shown as \xNN, for messages that quote input.
 std::string printableText(const std::string& text);
