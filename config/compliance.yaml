@@ -118,6 +118,10 @@ compliance:
   force_deadband_n: 2.0             # Figure 5.8's proposal, against the zero-force drift of Section 5.3
   ramp_s: 1.0
   soft_limit_margin_rad: 0.1
+  # The shared estimator block holds the estimate through velocity reversals of the
+  # nominal; in this hold (dq_d = 0) it never engages, but on hardware it is allowed
+  # explicitly (issue 17): a held estimate would hide a real force for up to max_s.
+  allow_estimator_reversal_hold: true
 
 fts:                                # the JR3, processed as SPEC 7 (validation and compliance)
   enabled: true

@@ -155,8 +155,13 @@ def plot_friction(ax, run, joint):
     outside = (run["summary"].get("friction_outside_stiction_band") or {})
     title = f"Joint {joint} learned friction"
     out_err = (outside.get("error_pct_of_peak") or [None, None])[joint - 1]
+    dry = run["summary"].get("friction_error_outside_dry_band") or {}
+    dry_err = (dry.get("error_pct_of_peak") or [None, None])[joint - 1]
+    dry_band = (dry.get("band_rad_s") or [0, 0])[joint - 1]
     if out_err is not None and truth is not None:
         title += f"\n(error {out_err:.1f} % of peak outside |v| < {outside.get('band_rad_s', 0):g} rad/s)"
+    elif dry_err is not None and dry_band and truth is not None:
+        title += f"\n(error {dry_err:.1f} % of peak outside |v| < {dry_band:g} rad/s)"
     elif len(err) >= joint and err[joint - 1] is not None and truth is not None:
         title += f" (error {err[joint - 1]:.1f} % of peak in range)"
     ax.set(title=title, xlabel="velocity [rad/s]", ylabel="friction [N m]")

@@ -26,7 +26,10 @@ std::vector<double> axes(const double v[3]) { return {v[0], v[1], v[2]}; }
 struct ModelScores {
   Vec9 a_reference = Vec9::Zero();  // a_true in simulation, the model on the rig
   std::vector<double> a_error_pct;
+  // Over the whole visited velocity range, and outside the plant's dry-friction band (a
+  // step no network follows: MuJoCo's frictionloss; 0 for the plant).
   std::vector<double> friction_error_pct, velocity_lo, velocity_hi;
+  std::vector<double> friction_outside_dry_band_pct, dry_band_rad_s;
   // In the controller's units (the truth divided by the Km ratio), simulation only.
   Vec9 a_controller_units = Vec9::Zero();
   std::vector<double> a_controller_units_error_pct;
@@ -34,7 +37,7 @@ struct ModelScores {
   std::vector<double> friction_outside_band_pct, friction_outside_band_peak_nm;
   std::vector<double> hinge_positive_nm, hinge_negative_nm, coulomb_nm, hinge_positive_pct, hinge_negative_pct;
   // Validation phases: the frozen model's torque against the command.
-  std::vector<double> validation_pct;
+  std::vector<double> validation_pct, validation_lowpass_pct;  // unfiltered; through estimator.filter
   std::uint64_t validation_samples = 0;
 };
 
@@ -56,12 +59,15 @@ ModelScores modelScores(const RunSummaryInputs& in) {
     const double hi = trained ? st.train_dq_d_max[i] : std::nan("");
     s.velocity_lo.push_back(lo);
     s.velocity_hi.push_back(hi);
-    // In N m, leaving out |v| < the plant's dry-friction band (a step no network follows).
+    // In N m, over the visited range, and leaving out |v| < the plant's dry-friction band.
     const auto truth_nm = [&](double v) { return in.truth->friction[i].velocityTorque(v); };
+    const double band = in.truth ? in.truth->dry_friction_band_rad_s[i] : std::nan("");
+    s.dry_band_rad_s.push_back(band);
     s.friction_error_pct.push_back(
-        in.truth ? frictionErrorOutsideBand(in.cycle.controller(), i, truth_nm, lo, hi,
-                                            in.truth->dry_friction_band_rad_s[i])
-                       .error_pct_of_peak
+        in.truth ? frictionErrorOutsideBand(in.cycle.controller(), i, truth_nm, lo, hi, 0.0).error_pct_of_peak
+                 : std::nan(""));
+    s.friction_outside_dry_band_pct.push_back(
+        in.truth ? frictionErrorOutsideBand(in.cycle.controller(), i, truth_nm, lo, hi, band).error_pct_of_peak
                  : std::nan(""));
   }
   const AdaptiveController& c = in.cycle.controller();
@@ -88,15 +94,20 @@ ModelScores modelScores(const RunSummaryInputs& in) {
       s.hinge_negative_pct.push_back(fc > 0.0 ? -100.0 * c.hinge(i).negative() / fc : std::nan(""));
     }
   }
-  double err_sq[kJoints] = {0, 0}, cmd_sq[kJoints] = {0, 0};
+  double err_sq[kJoints] = {0, 0}, cmd_sq[kJoints] = {0, 0}, err_lp_sq[kJoints] = {0, 0}, cmd_lp_sq[kJoints] = {0, 0};
   for (int p = 0; p < kMaxPhases; ++p) {
     s.validation_samples += st.validation_samples[p];
     for (int i = 0; i < kJoints; ++i) {
       err_sq[i] += st.validation_error_sq_sum[p][i];
       cmd_sq[i] += st.validation_command_sq_sum[p][i];
+      err_lp_sq[i] += st.validation_error_lowpass_sq_sum[p][i];
+      cmd_lp_sq[i] += st.validation_command_lowpass_sq_sum[p][i];
     }
   }
-  for (int i = 0; i < kJoints; ++i) s.validation_pct.push_back(torqueRmsErrorPct(err_sq[i], cmd_sq[i]));
+  for (int i = 0; i < kJoints; ++i) {
+    s.validation_pct.push_back(torqueRmsErrorPct(err_sq[i], cmd_sq[i]));
+    s.validation_lowpass_pct.push_back(torqueRmsErrorPct(err_lp_sq[i], cmd_lp_sq[i]));
+  }
   return s;
 }
 
@@ -285,7 +296,9 @@ std::string summaryJson(const RunSummaryInputs& in) {
   Json significant = Json::object();
   for (int k : in.cfg.excitation.significant) significant["a" + std::to_string(k + 1)] = scores.a_error_pct[k];
   s["significant_error_pct"] = significant;
-  s["friction_error_pct_of_peak"] = scores.friction_error_pct;
+  s["friction_error_pct_of_peak"] = scores.friction_error_pct;  // the whole visited range (SPEC 13)
+  s["friction_error_outside_dry_band"] = {{"band_rad_s", scores.dry_band_rad_s},
+                                          {"error_pct_of_peak", scores.friction_outside_dry_band_pct}};
   s["friction_velocity_range_rad_s"] = {{"joint1", {scores.velocity_lo[0], scores.velocity_hi[0]}},
                                         {"joint2", {scores.velocity_lo[1], scores.velocity_hi[1]}}};
   if (in.truth) {
@@ -304,16 +317,25 @@ std::string summaryJson(const RunSummaryInputs& in) {
                   {"negative_pct_of_coulomb", scores.hinge_negative_pct}};
   }
   if (scores.validation_samples > 0) {
-    Json phases = Json::object();
+    Json phases = Json::object(), phases_lowpass = Json::object();
     for (int p = 0; p < in.cfg.plan.count && p < kMaxPhases; ++p) {
       if (st.validation_samples[p] == 0) continue;
-      std::vector<double> pct;
+      std::vector<double> pct, pct_lp;
       for (int i = 0; i < kJoints; ++i) {
         pct.push_back(torqueRmsErrorPct(st.validation_error_sq_sum[p][i], st.validation_command_sq_sum[p][i]));
+        pct_lp.push_back(
+            torqueRmsErrorPct(st.validation_error_lowpass_sq_sum[p][i], st.validation_command_lowpass_sq_sum[p][i]));
       }
       phases[in.cfg.phase_names[p]] = pct;
+      phases_lowpass[in.cfg.phase_names[p]] = pct_lp;
     }
+    // torque_rms_error_pct as the torques are; the low-passed figure under its own name,
+    // with its cut-off (estimator.filter): above it the command is the position loop's
+    // reply to encoder quantisation and chatter, which no model of the arm predicts.
     s["validation"] = {{"torque_rms_error_pct", scores.validation_pct},
+                       {"torque_rms_error_lowpass_pct", scores.validation_lowpass_pct},
+                       {"lowpass_cutoff_hz", in.cfg.estimator.filter.cutoff_hz},
+                       {"phases_lowpass", phases_lowpass},
                        {"phases", phases},
                        {"samples", scores.validation_samples}};
   }
@@ -359,9 +381,12 @@ void logRunResult(const RunSummaryInputs& in) {
                "{:.4f} {:.4f} {:.4f}]",
                in.exit_reason, in.cycle.timeS(), in.wall_s, a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8]);
   for (int k : cfg.excitation.significant) spdlog::info("a{} error {:+.2f} %", k + 1, scores.a_error_pct[k]);
-  spdlog::info("friction error {:.2f} % / {:.2f} % of peak over [{:.3f}, {:.3f}] / [{:.3f}, {:.3f}] rad/s",
+  spdlog::info("friction error {:.2f} % / {:.2f} % of peak over [{:.3f}, {:.3f}] / [{:.3f}, {:.3f}] rad/s; "
+               "outside |dq| < {:.3f} / {:.3f} rad/s (the plant's dry-friction band) {:.2f} % / {:.2f} %",
                scores.friction_error_pct[0], scores.friction_error_pct[1], scores.velocity_lo[0],
-               scores.velocity_hi[0], scores.velocity_lo[1], scores.velocity_hi[1]);
+               scores.velocity_hi[0], scores.velocity_lo[1], scores.velocity_hi[1], scores.dry_band_rad_s[0],
+               scores.dry_band_rad_s[1], scores.friction_outside_dry_band_pct[0],
+               scores.friction_outside_dry_band_pct[1]);
   if (in.truth) {
     std::string a_line;
     for (int k : cfg.excitation.significant) {
@@ -374,8 +399,10 @@ void logRunResult(const RunSummaryInputs& in) {
                  scores.hinge_positive_pct[1], scores.hinge_negative_pct[1]);
   }
   if (scores.validation_samples > 0) {
-    spdlog::info("validation: frozen model's torque error {:.2f} % / {:.2f} % of the RMS command ({} samples)",
-                 scores.validation_pct[0], scores.validation_pct[1], scores.validation_samples);
+    spdlog::info("validation: frozen model's torque error {:.2f} % / {:.2f} % of the RMS command, {:.2f} % / {:.2f} % "
+                 "both low-passed at {:g} Hz ({} samples)",
+                 scores.validation_pct[0], scores.validation_pct[1], scores.validation_lowpass_pct[0],
+                 scores.validation_lowpass_pct[1], cfg.estimator.filter.cutoff_hz, scores.validation_samples);
   }
   if (cfg.compliance.enabled) {
     const ComplianceScore c = complianceScore(in);

@@ -527,9 +527,8 @@ void loadConfig(const std::vector<std::string>& paths, const std::vector<std::st
   cfg.safety.max_saturated_s = safety.number("max_saturated_s", cfg.safety.max_saturated_s, Range{0.0, 1.0, true});
   cfg.safety.saturation_window_s =
       safety.number("saturation_window_s", cfg.safety.saturation_window_s, Range{0.0, 10.0, true});
-  if (cfg.safety.saturation_window_s < cfg.safety.max_saturated_s) {
-    safety.fail("saturation_window_s", "must not be below safety.max_saturated_s");
-  }
+  cfg.safety.max_saturated_fraction =
+      safety.number("max_saturated_fraction", cfg.safety.max_saturated_fraction, Range{0.0, 1.0, true});
   if (cfg.safety.saturation_window_s * cfg.run.rate_hz > static_cast<double>(kMaxSaturationWindowCycles)) {
     safety.fail("saturation_window_s", "at most " + std::to_string(kMaxSaturationWindowCycles) +
                                            " cycles at run.rate_hz");

@@ -57,6 +57,8 @@ bool ControlCycle::configure(std::string* error) {
   saturation_window_cycles_ = std::min<std::uint64_t>(
       kMaxSaturationWindowCycles,
       std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(config_.safety.saturation_window_s * rate))));
+  max_window_saturated_cycles_ = static_cast<std::uint64_t>(
+      std::ceil(config_.safety.max_saturated_fraction * static_cast<double>(saturation_window_cycles_)));
   compliance_every_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(rate / 100.0)));
   training_phase_ = -1;
   for (int i = 0; i < config_.plan.count && training_phase_ < 0; ++i) {
@@ -100,6 +102,7 @@ void ControlCycle::start() noexcept {
   saturation_ring_pos_ = 0;
   for (int i = 0; i < kJoints; ++i) {
     saturated_cycles_[i] = 0;
+    window_saturated_cycles_[i] = 0;
     saturation_ring_[i].reset();
     stats_.train_dq_d_min[i] = std::numeric_limits<double>::infinity();
     stats_.train_dq_d_max[i] = -std::numeric_limits<double>::infinity();
@@ -354,17 +357,22 @@ CycleStatus ControlCycle::stepOnce() noexcept {
     const CommandVolts cv = torqueToVolts(config_.arm.drive[i], out.torque_nm[i]);
     volts[i] = cv.volts;
     clamped = clamped || cv.clamped;
-    // Saturated cycles counted over a sliding window, so an output that clips on every
-    // peak of an oscillation (a clipped dither) trips the stop like one stuck at its limit.
+    // Saturated without a break, and counted over a sliding window: an output that clips
+    // on the peaks of an oscillation (a clipped dither) never saturates for long at a time.
     const bool saturated = cv.clamped || dither_capped[i];
+    saturated_cycles_[i] = saturated ? saturated_cycles_[i] + 1 : 0;
     const std::size_t slot = static_cast<std::size_t>(saturation_ring_pos_ % saturation_window_cycles_);
-    if (saturation_ring_[i][slot]) --saturated_cycles_[i];
+    if (saturation_ring_[i][slot]) --window_saturated_cycles_[i];
     saturation_ring_[i][slot] = saturated;
-    if (saturated) ++saturated_cycles_[i];
+    if (saturated) ++window_saturated_cycles_[i];
     if (saturated_cycles_[i] > max_saturated_cycles_) {
+      return fault(kFaultSaturation, i, "output at its limit for safety.max_saturated_s (stuck encoder or blocked joint?)",
+                   0, CycleStatus::kSafetyStop);
+    }
+    if (window_saturated_cycles_[i] >= max_window_saturated_cycles_) {
       return fault(kFaultSaturation, i,
-                   "output at its limit for safety.max_saturated_s within safety.saturation_window_s (stuck encoder, "
-                   "blocked joint or clipped dither?)",
+                   "output at its limit in safety.max_saturated_fraction of safety.saturation_window_s (a clipped "
+                   "oscillation or dither, or a blocked joint?)",
                    0, CycleStatus::kSafetyStop);
     }
   }
@@ -401,8 +409,10 @@ CycleStatus ControlCycle::stepOnce() noexcept {
       }
       const double err = validation_error_filter_[i].filter(err_raw);
       const double command = validation_command_filter_[i].filter(out.torque_nm[i]);
-      stats_.validation_error_sq_sum[phase_][i] += err * err;
-      stats_.validation_command_sq_sum[phase_][i] += command * command;
+      stats_.validation_error_sq_sum[phase_][i] += err_raw * err_raw;
+      stats_.validation_command_sq_sum[phase_][i] += out.torque_nm[i] * out.torque_nm[i];
+      stats_.validation_error_lowpass_sq_sum[phase_][i] += err * err;
+      stats_.validation_command_lowpass_sq_sum[phase_][i] += command * command;
     }
     ++stats_.validation_samples[phase_];
   }

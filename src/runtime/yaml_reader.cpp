@@ -342,7 +342,9 @@ void mergeMap(YAML::Node base, const YAML::Node& overlay, const std::string& pat
                           " (a later --config replaces a value or list, and merges a map, only with its own kind)");
       }
     }
-    base[key] = value;
+    // The overlay's own key node, so that messages about it carry its line.
+    if (existing) base.remove(key);
+    base.force_insert(it->first, value);
     setOrigin(source, dotted, file_index);
   }
 }

@@ -27,7 +27,10 @@ TEST(CliMujoco, TrainingAndStationaryEstimateMeetTheIssue) {
   for (const char* k : {"a1", "a3", "a8", "a9"}) {
     EXPECT_LE(std::abs(s["significant_error_pct"][k].as<double>()), 5.0) << k;
   }
-  for (int i = 0; i < 2; ++i) EXPECT_LE(s["friction_error_pct_of_peak"][i].as<double>(), 5.0) << "joint " << i + 1;
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_LE(s["friction_error_outside_dry_band"]["error_pct_of_peak"][i].as<double>(), 5.0) << "joint " << i + 1;
+    EXPECT_NEAR(s["friction_error_outside_dry_band"]["band_rad_s"][i].as<double>(), 3.0 / 10.5, 1e-12);
+  }
   const YAML::Node f = s["force_estimate"];
   ASSERT_EQ(f["reference"].as<std::string>(), "sim_truth");  // the push as (3-6) projects it
   EXPECT_GT(f["main"]["samples"].as<int>() - f["main"]["zero_force_samples"].as<int>(), 10000);

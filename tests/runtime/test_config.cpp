@@ -108,26 +108,48 @@ TEST(Config, SetOverridesAreValidatedLikeTheFile) {
   EXPECT_NE(err.find("expected dotted.key=value"), std::string::npos) << err;
 }
 
+// The rig's estimation config on the rig-like plant, as the workflow composes them.
+std::vector<std::string> rigDynamic() {
+  return {sourcePath("config/estimate_dynamic.yaml"), sourcePath("config/plants/rig_like.yaml")};
+}
+
+std::string composedError(const std::vector<std::string>& files, std::vector<std::string> sets = {}) {
+  try {
+    LoadedConfig loaded;
+    loadConfig(files, sets, &loaded);
+    if (loaded.config.backend == "sim") sim::readSimSettings(simSection(loaded), loaded.config);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 TEST(Config, ReversalHoldIsReadAndValidated) {
   LoadedConfig loaded;
-  loadConfig(sourcePath("config/sim_rig_estimate_dynamic.yaml"), {}, &loaded);
+  loadConfig(rigDynamic(), {}, &loaded);
   const ReversalHoldSettings& h = loaded.config.estimator.reversal_hold;
   EXPECT_TRUE(h.enabled);
   EXPECT_EQ(h.approach_velocity_rad_s, 0.006);
   EXPECT_EQ(h.leave_velocity_rad_s, 0.003);
   EXPECT_EQ(h.min_acceleration_rad_s2, 0.005);
   EXPECT_EQ(h.max_s, 0.5);
+  EXPECT_EQ(h.release_nm, Vec2(6.0, 4.0));
   LoadedConfig idealised;
   loadConfig(sourcePath("config/sim_train.yaml"), {}, &idealised);
   EXPECT_FALSE(idealised.config.estimator.reversal_hold.enabled);  // the default
-  TempDir dir;
-  const std::string text = test::readFile(sourcePath("config/sim_rig_estimate_dynamic.yaml"));
-  std::string err = loadError(dir, text, {"estimator.reversal_hold.velocity_rad_s=[0.006]"});
+  EXPECT_EQ(idealised.config.estimator.reversal_hold.release_nm, Vec2::Zero());
+  std::string err = composedError(rigDynamic(), {"estimator.reversal_hold.velocity_rad_s=[0.006]"});
   EXPECT_NE(err.find("estimator.reversal_hold.velocity_rad_s: expected 2 numbers, got 1"), std::string::npos) << err;
-  err = loadError(dir, text, {"estimator.reversal_hold.velocity_rad_s=[0.006, 0]"});
+  err = composedError(rigDynamic(), {"estimator.reversal_hold.velocity_rad_s=[0.006, 0]"});
   EXPECT_NE(err.find("estimator.reversal_hold.velocity_rad_s: value 0 out of range"), std::string::npos) << err;
-  err = loadError(dir, text, {"estimator.reversal_hold.max_s=0"});
+  err = composedError(rigDynamic(), {"estimator.reversal_hold.max_s=0"});
   EXPECT_NE(err.find("estimator.reversal_hold.max_s: value 0 out of range"), std::string::npos) << err;
+  // Issue 17: a hold of at most 0.5 s (before: up to 60 s was accepted).
+  EXPECT_EQ(composedError(rigDynamic(), {"estimator.reversal_hold.max_s=0.5"}), "");
+  err = composedError(rigDynamic(), {"estimator.reversal_hold.max_s=0.6"});
+  EXPECT_NE(err.find("--set estimator.reversal_hold.max_s: value 0.6 out of range (0, 0.5]"), std::string::npos) << err;
+  err = composedError(rigDynamic(), {"estimator.reversal_hold.release_nm=[-1, 4]"});
+  EXPECT_NE(err.find("estimator.reversal_hold.release_nm: value -1 out of range"), std::string::npos) << err;
 }
 
 TEST(Config, MomentumObserverAlignmentFrictionAndHoldAreRead) {
@@ -138,16 +160,16 @@ TEST(Config, MomentumObserverAlignmentFrictionAndHoldAreRead) {
   EXPECT_TRUE(d.reversal_hold);
   EXPECT_EQ(d.friction_velocity, FrictionVelocity::kFiltered);
   LoadedConfig rig;
-  loadConfig(sourcePath("config/sim_rig_estimate_dynamic.yaml"),
-             {"estimator.momentum.align_torque=false", "estimator.momentum.reversal_hold=false"}, &rig);
+  loadConfig(rigDynamic(), {"estimator.momentum.align_torque=false", "estimator.momentum.reversal_hold=false"}, &rig);
   const MomentumObserverSettings& m = rig.config.estimator.momentum;
-  EXPECT_EQ(m.friction_velocity, FrictionVelocity::kMeasured);  // set in the file
+  EXPECT_EQ(m.friction_velocity, FrictionVelocity::kByMotion);  // set in the file
   EXPECT_FALSE(m.align_torque);
   EXPECT_FALSE(m.reversal_hold);
-  TempDir dir;
-  const std::string text = test::readFile(sourcePath("config/sim_rig_estimate_dynamic.yaml"));
-  const std::string err = loadError(dir, text, {"estimator.momentum.friction_velocity=mean"});
-  EXPECT_NE(err.find("estimator.momentum.friction_velocity: 'mean' is not one of: measured, filtered"),
+  LoadedConfig measured;
+  loadConfig(rigDynamic(), {"estimator.momentum.friction_velocity=measured"}, &measured);
+  EXPECT_EQ(measured.config.estimator.momentum.friction_velocity, FrictionVelocity::kMeasured);
+  const std::string err = composedError(rigDynamic(), {"estimator.momentum.friction_velocity=mean"});
+  EXPECT_NE(err.find("estimator.momentum.friction_velocity: 'mean' is not one of: measured, filtered, by_motion"),
             std::string::npos)
       << err;
 }

@@ -57,10 +57,12 @@ struct CycleStats {
   std::uint64_t adapting_cycles = 0;
   std::uint64_t pinv_damped_cycles = 0;    // force estimate used the damped pseudo-inverse
   // Validation phases (sinusoids with validate: true): the frozen model's torque
-  // (AdaptiveController::modelTorque) against the command, both through the estimator's
-  // elliptic low-pass (estimator.filter), per phase and joint.
+  // (AdaptiveController::modelTorque) against the command, per phase and joint, as they are
+  // and both through the estimator's elliptic low-pass (estimator.filter, *_lowpass_*).
   double validation_error_sq_sum[kMaxPhases][kJoints] = {};
   double validation_command_sq_sum[kMaxPhases][kJoints] = {};
+  double validation_error_lowpass_sq_sum[kMaxPhases][kJoints] = {};
+  double validation_command_lowpass_sq_sum[kMaxPhases][kJoints] = {};
   std::uint64_t validation_samples[kMaxPhases] = {};
   std::uint32_t faults = kFaultNone;
   int fault_joint = -1;
@@ -171,8 +173,10 @@ class ControlCycle {
   // Saturated (clamped or dither-capped) cycles over the last saturation_window_s, per joint.
   std::bitset<kMaxSaturationWindowCycles> saturation_ring_[kJoints];
   std::uint64_t saturation_window_cycles_ = 600;
+  std::uint64_t max_window_saturated_cycles_ = 450;
   std::uint64_t saturation_ring_pos_ = 0;
-  std::uint64_t saturated_cycles_[kJoints] = {0, 0};
+  std::uint64_t saturated_cycles_[kJoints] = {0, 0};  // without a break
+  std::uint64_t window_saturated_cycles_[kJoints] = {0, 0};  // in the window
   CycleStats stats_;
   DeadlinePolicy sample_deadlines_;
   FlightRecorder recorder_;

@@ -1,0 +1,241 @@
+// Issue 17: configurations compose (--config A --config B), plants and experiments are
+// overlays that never touch what the controller or the estimators read, and the rig's
+// configs share one controller and one estimator block.
+#include <dirent.h>
+#include <gtest/gtest.h>
+
+#include <map>
+#include <set>
+
+#include "armd/runtime/config.hpp"
+#include "../support/test_util.hpp"
+#include "sim/sim_config.hpp"
+
+namespace armd {
+namespace {
+
+using test::sourcePath;
+using test::TempDir;
+
+std::string loadError(const std::vector<std::string>& files, const std::vector<std::string>& sets = {}) {
+  try {
+    LoadedConfig loaded;
+    loadConfig(files, sets, &loaded);
+    if (loaded.config.backend == "sim") sim::readSimSettings(simSection(loaded), loaded.config);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+constexpr const char* kBase =
+    "armd_config: 1\n"
+    "run:\n"
+    "  name: base\n"
+    "  rate_hz: 2000\n"
+    "controller:\n"
+    "  train: {kp: [100, 200], kd: [10, 20]}\n"
+    "  gamma: [1, 1, 1, 1, 1, 1, 1, 1, 1]\n"
+    "trajectory:\n"
+    "  phases:\n"
+    "    - {type: hold, duration_s: 1}\n"
+    "    - {type: hold, duration_s: 2}\n"
+    "hal:\n"
+    "  backend: sim\n";
+
+TEST(ConfigComposition, MapsMergeListsAndValuesReplace) {
+  TempDir dir;
+  test::writeFile(dir / "base.yaml", kBase);
+  test::writeFile(dir / "over.yaml",
+                  "run:\n  rate_hz: 1000\ncontroller:\n  train: {kd: [30, 40]}\n"
+                  "trajectory:\n  phases:\n    - {type: hold, duration_s: 5}\n");
+  LoadedConfig loaded;
+  loadConfig({dir / "base.yaml", dir / "over.yaml"}, {}, &loaded);
+  const Config& c = loaded.config;
+  EXPECT_EQ(c.run.name, "base");           // kept from the first file
+  EXPECT_EQ(c.run.rate_hz, 1000.0);        // a value replaced
+  EXPECT_EQ(c.controller.train.kp, Vec2(100, 200));  // maps merged key by key ...
+  EXPECT_EQ(c.controller.train.kd, Vec2(30, 40));    // ... and the overlay's key wins
+  ASSERT_EQ(c.plan.count, 1);              // a list replaced whole
+  EXPECT_EQ(c.plan.phases[0].duration_s, 5.0);
+  EXPECT_EQ(c.source_files, (std::vector<std::string>{dir / "base.yaml", dir / "over.yaml"}));
+  EXPECT_EQ(c.source_file, dir / "base.yaml + " + dir / "over.yaml");
+  // --set applies after every file.
+  loadConfig({dir / "base.yaml", dir / "over.yaml"}, {"run.rate_hz=500"}, &loaded);
+  EXPECT_EQ(loaded.config.run.rate_hz, 500.0);
+}
+
+TEST(ConfigComposition, ErrorsNameTheFileAndLineThatGaveTheKey) {
+  TempDir dir;
+  test::writeFile(dir / "base.yaml", kBase);
+  // An unknown key in an overlay: its file and line, not the first file's.
+  test::writeFile(dir / "typo.yaml", "armd_config: 1\nrun:\n  rate_hz: 1000\n  rate_hx: 5\n");
+  std::string err = loadError({dir / "base.yaml", dir / "typo.yaml"});
+  EXPECT_NE(err.find(dir / "typo.yaml:4: run.rate_hx: unknown key"), std::string::npos) << err;
+  // A bad value from an overlay names the overlay; one from the base names the base.
+  test::writeFile(dir / "range.yaml", "armd_config: 1\ncontroller:\n  train: {kd: [30, -1]}\n");
+  err = loadError({dir / "base.yaml", dir / "range.yaml"});
+  EXPECT_NE(err.find(dir / "range.yaml:3: controller.train.kd: value -1 out of range"), std::string::npos) << err;
+  test::writeFile(dir / "other.yaml", "armd_config: 1\nrun:\n  name: other\n");
+  err = loadError({dir / "base.yaml", dir / "other.yaml"}, {"run.rate_hz=-3"});
+  EXPECT_NE(err.find("--set run.rate_hz: value -3 out of range"), std::string::npos) << err;
+  // A type clash between files: both named, with their lines.
+  test::writeFile(dir / "clash.yaml", "armd_config: 1\ncontroller:\n  train: 5\n");
+  err = loadError({dir / "base.yaml", dir / "clash.yaml"});
+  EXPECT_NE(err.find(dir / "clash.yaml:3: controller.train: a single value here, but a map of keys in " +
+                     dir / "base.yaml:6"),
+            std::string::npos)
+      << err;
+  test::writeFile(dir / "clash2.yaml", "armd_config: 1\ntrajectory:\n  phases: {type: hold}\n");
+  err = loadError({dir / "base.yaml", dir / "clash2.yaml"});
+  EXPECT_NE(err.find(dir / "clash2.yaml:3: trajectory.phases: a map of keys here, but a list in " +
+                     dir / "base.yaml:10"),
+            std::string::npos)
+      << err;
+  // A missing overlay.
+  err = loadError({dir / "base.yaml", dir / "missing.yaml"});
+  EXPECT_NE(err.find(dir / "missing.yaml"), std::string::npos) << err;
+  EXPECT_NE(err.find("No such file"), std::string::npos) << err;
+}
+
+// The top-level keys of a YAML file, and the keys below each.
+YAML::Node fileTree(const std::string& path) { return loadYamlFile(path); }
+
+std::vector<std::string> yamlFilesIn(const std::string& relative) {
+  std::vector<std::string> out;
+  DIR* d = ::opendir(sourcePath(relative).c_str());
+  if (d == nullptr) return out;
+  while (dirent* e = ::readdir(d)) {
+    const std::string name = e->d_name;
+    if (name.size() > 5 && name.substr(name.size() - 5) == ".yaml") out.push_back(relative + "/" + name);
+  }
+  ::closedir(d);
+  return out;
+}
+
+const std::set<std::string> kRigSections = {"arm",        "state_estimation", "controller", "estimator",
+                                            "compliance", "safety",           "realtime"};
+const std::vector<std::string> kRigConfigs = {"config/train.yaml", "config/estimate.yaml",
+                                              "config/estimate_dynamic.yaml", "config/compliance.yaml"};
+
+TEST(ConfigComposition, PlantsAndExperimentsRestateNothingTheControllerOrEstimatorsRead) {
+  const std::vector<std::string> plants = yamlFilesIn("config/plants");
+  const std::vector<std::string> experiments = yamlFilesIn("config/experiments");
+  ASSERT_EQ(plants.size(), 2u);
+  ASSERT_GE(experiments.size(), 3u);
+  for (const std::string& f : plants) {
+    for (const auto& kv : fileTree(sourcePath(f))) {
+      const std::string key = kv.first.Scalar();
+      EXPECT_TRUE(key == "armd_config" || key == "hal" || key == "sim" || key == "mujoco") << f << ": " << key;
+    }
+  }
+  for (const std::string& f : experiments) {
+    for (const auto& kv : fileTree(sourcePath(f))) {
+      const std::string key = kv.first.Scalar();
+      EXPECT_TRUE(key == "armd_config" || key == "sim" || key == "run") << f << ": " << key;
+      if (key == "run") {  // the duration and the names only
+        for (const auto& r : kv.second) {
+          const std::string k = r.first.Scalar();
+          EXPECT_TRUE(k == "max_duration_s" || k == "name" || k == "log_dir") << f << ": run." << k;
+        }
+      }
+      if (key == "sim") {  // stimuli only, never the plant
+        for (const auto& r : kv.second) {
+          const std::string k = r.first.Scalar();
+          EXPECT_TRUE(k == "external_force" || k == "wall" || k == "faults") << f << ": sim." << k;
+        }
+      }
+    }
+  }
+  // No other config stands for the rig on a simulated plant: the sim_rig_* copies are gone.
+  for (const std::string& f : yamlFilesIn("config")) {
+    EXPECT_EQ(f.find("sim_rig_"), std::string::npos) << f;
+    for (const auto& kv : fileTree(sourcePath(f))) {
+      EXPECT_FALSE(kRigSections.count(kv.first.Scalar()) && (f.find("plants/") != std::string::npos))
+          << f;
+    }
+  }
+}
+
+std::string emitted(const YAML::Node& n) {
+  YAML::Emitter e;
+  e.SetDoublePrecision(17);
+  e << n;
+  return e.c_str();
+}
+
+TEST(ConfigComposition, RigConfigsShareOneControllerAndOneEstimatorBlock) {
+  const YAML::Node train = fileTree(sourcePath("config/train.yaml"));
+  for (const std::string& f : kRigConfigs) {
+    const YAML::Node t = fileTree(sourcePath(f));
+    EXPECT_EQ(emitted(t["controller"]), emitted(train["controller"])) << f;
+    for (const char* section : {"arm", "state_estimation", "safety", "realtime", "fts"}) {
+      EXPECT_EQ(emitted(t[section]), emitted(train[section])) << f << ": " << section;
+    }
+  }
+  const YAML::Node estimate = fileTree(sourcePath("config/estimate.yaml"));
+  for (const char* f : {"config/estimate_dynamic.yaml", "config/compliance.yaml"}) {
+    EXPECT_EQ(emitted(fileTree(sourcePath(f))["estimator"]), emitted(estimate["estimator"])) << f;
+  }
+}
+
+TEST(ConfigComposition, EveryRigConfigComposesWithTheRigLikePlantAndItsExperiment) {
+  const std::map<std::string, std::string> experiment = {
+      {"config/train.yaml", ""},
+      {"config/estimate.yaml", "config/experiments/estimate_pushes.yaml"},
+      {"config/estimate_dynamic.yaml", "config/experiments/estimate_dynamic_pushes.yaml"},
+      {"config/compliance.yaml", "config/experiments/compliance_push.yaml"}};
+  for (const auto& [rig, stimuli] : experiment) {
+    std::vector<std::string> files{sourcePath(rig), sourcePath("config/plants/rig_like.yaml")};
+    if (!stimuli.empty()) files.push_back(sourcePath(stimuli));
+    LoadedConfig loaded;
+    ASSERT_NO_THROW(loadConfig(files, {}, &loaded)) << rig;
+    EXPECT_EQ(loaded.config.backend, "sim");
+    const sim::SimSettings s = sim::readSimSettings(simSection(loaded), loaded.config);
+    EXPECT_EQ(s.computation_delay_cycles, 1) << rig;  // the plant's, not the rig's
+    EXPECT_EQ(s.pushes.size(), stimuli.empty() ? 0u : stimuli.find("compliance") != std::string::npos ? 1u : 7u);
+    // A run that holds until stopped on the rig ends when the experiment says.
+    const bool until_stopped = loaded.config.plan.phases[loaded.config.plan.count - 1].duration_s == kUntilStopped;
+    if (until_stopped) EXPECT_GT(loaded.config.run.max_duration_s, 0.0) << rig;
+    // The rig's own sections are untouched by the plant.
+    EXPECT_EQ(loaded.config.realtime.priority, 80);
+    EXPECT_EQ(loaded.config.controller.test.kp, Vec2(320000, 210000));
+  }
+}
+
+// Issue 17, item 7: what the rig-like tuning added needs an explicit key on the real arm.
+TEST(ConfigComposition, HardwareGuardsForDitherReversalHoldAndRereads) {
+  TempDir dir;
+  const std::string estimate = sourcePath("config/estimate.yaml");
+  const std::string compliance = sourcePath("config/compliance.yaml");
+  // The shipped rig configs carry the explicit keys.
+  EXPECT_EQ(loadError({estimate}), "");
+  EXPECT_EQ(loadError({compliance}), "");
+  std::string err = loadError({estimate}, {"controller.dither.allow_on_hardware=false"});
+  EXPECT_NE(err.find("controller.dither: a torque dither on hal.backend comedi shakes the real arm; set "
+                     "controller.dither.allow_on_hardware: true"),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(loadError({estimate}, {"controller.dither.allow_on_hardware=false", "controller.dither.hinge_fraction=0"}),
+            "");  // no dither, nothing to allow
+  // In simulation no key is needed.
+  EXPECT_EQ(loadError({estimate, sourcePath("config/plants/rig_like.yaml")},
+                      {"controller.dither.allow_on_hardware=false"}),
+            "");
+  err = loadError({compliance}, {"compliance.allow_estimator_reversal_hold=false"});
+  EXPECT_NE(err.find("estimator.reversal_hold: with compliance on the estimate on hal.backend comedi"),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(loadError({compliance}, {"compliance.allow_estimator_reversal_hold=false",
+                                     "estimator.reversal_hold.enabled=false"}),
+            "");
+  EXPECT_EQ(loadError({compliance}, {"compliance.allow_estimator_reversal_hold=false", "compliance.source=sensor"}),
+            "");
+  // Glitch re-reads: at most 4 per joint and cycle (16 was accepted before).
+  EXPECT_EQ(loadError({estimate}, {"state_estimation.glitch_max_rereads=4"}), "");
+  err = loadError({estimate}, {"state_estimation.glitch_max_rereads=5"});
+  EXPECT_NE(err.find("state_estimation.glitch_max_rereads: value 5 out of range [0, 4]"), std::string::npos) << err;
+}
+
+}  // namespace
+}  // namespace armd
