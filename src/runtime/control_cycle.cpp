@@ -54,11 +54,10 @@ bool ControlCycle::configure(std::string* error) {
   params_every_ = static_cast<std::uint64_t>(std::llround(rate * config_.run.params_log_period_s));
   if (params_every_ < 1) params_every_ = 1;
   max_saturated_cycles_ = static_cast<std::uint64_t>(std::ceil(config_.safety.max_saturated_s * rate));
-  saturation_window_cycles_ = std::min<std::uint64_t>(
-      kMaxSaturationWindowCycles,
-      std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(config_.safety.saturation_window_s * rate))));
-  max_window_saturated_cycles_ = static_cast<std::uint64_t>(
-      std::ceil(config_.safety.max_saturated_fraction * static_cast<double>(saturation_window_cycles_)));
+  const auto window_cycles = static_cast<std::uint64_t>(std::llround(config_.safety.saturation_window_s * rate));
+  const auto max_window_cycles = static_cast<std::uint64_t>(
+      std::ceil(config_.safety.max_saturated_fraction * static_cast<double>(window_cycles)));
+  for (SaturationMonitor& m : saturation_) m.configure(max_saturated_cycles_, window_cycles, max_window_cycles);
   compliance_every_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(rate / 100.0)));
   training_phase_ = -1;
   for (int i = 0; i < config_.plan.count && training_phase_ < 0; ++i) {
@@ -99,11 +98,8 @@ void ControlCycle::start() noexcept {
   sample_deadlines_.reset();
   recorder_.clear();
   steps_ = 0;
-  saturation_ring_pos_ = 0;
   for (int i = 0; i < kJoints; ++i) {
-    saturated_cycles_[i] = 0;
-    window_saturated_cycles_[i] = 0;
-    saturation_ring_[i].reset();
+    saturation_[i].reset();
     stats_.train_dq_d_min[i] = std::numeric_limits<double>::infinity();
     stats_.train_dq_d_max[i] = -std::numeric_limits<double>::infinity();
   }
@@ -357,26 +353,20 @@ CycleStatus ControlCycle::stepOnce() noexcept {
     const CommandVolts cv = torqueToVolts(config_.arm.drive[i], out.torque_nm[i]);
     volts[i] = cv.volts;
     clamped = clamped || cv.clamped;
-    // Saturated without a break, and counted over a sliding window: an output that clips
-    // on the peaks of an oscillation (a clipped dither) never saturates for long at a time.
-    const bool saturated = cv.clamped || dither_capped[i];
-    saturated_cycles_[i] = saturated ? saturated_cycles_[i] + 1 : 0;
-    const std::size_t slot = static_cast<std::size_t>(saturation_ring_pos_ % saturation_window_cycles_);
-    if (saturation_ring_[i][slot]) --window_saturated_cycles_[i];
-    saturation_ring_[i][slot] = saturated;
-    if (saturated) ++window_saturated_cycles_[i];
-    if (saturated_cycles_[i] > max_saturated_cycles_) {
+    // Saturated without a break, or at one limit in a share of a sliding window (a clipped
+    // oscillation never saturates for long at a time): SaturationMonitor.
+    const SaturationVerdict sat = saturation_[i].update(cv.clamped || dither_capped[i], out.torque_nm[i] >= 0.0);
+    if (sat == SaturationVerdict::kStopRun) {
       return fault(kFaultSaturation, i, "output at its limit for safety.max_saturated_s (stuck encoder or blocked joint?)",
                    0, CycleStatus::kSafetyStop);
     }
-    if (window_saturated_cycles_[i] >= max_window_saturated_cycles_) {
+    if (sat == SaturationVerdict::kStopWindow) {
       return fault(kFaultSaturation, i,
-                   "output at its limit in safety.max_saturated_fraction of safety.saturation_window_s (a clipped "
-                   "oscillation or dither, or a blocked joint?)",
+                   "output at the same limit in safety.max_saturated_fraction of safety.saturation_window_s (a "
+                   "clipped oscillation or dither on a blocked joint?)",
                    0, CycleStatus::kSafetyStop);
     }
   }
-  ++saturation_ring_pos_;
   rec.command_v[0] = volts[0];
   rec.command_v[1] = volts[1];
   rec.clamped = clamped ? 1 : 0;

@@ -352,7 +352,7 @@ TEST(MomentumObserver, ReversalRampMakesTheCoulombStepContinuousAtTheBand) {
 // torque beyond gravity: r settles on the friction the observer assumes. Of the
 // low-passed dq (0.003 rad/s, above the band) that is the whole step; of the measured dq,
 // then low-passed, the mean of 0 and 6 N m.
-double flickerEstimateNm(FrictionVelocity where) {
+double flickerEstimateNm(FrictionVelocity where, const Vec2& dq_desired = Vec2::Zero()) {
   AdaptiveController c;
   ControllerSettings cs;
   cs.hinge.enabled = true;
@@ -372,7 +372,7 @@ double flickerEstimateNm(FrictionVelocity where) {
   Vec2 r = Vec2::Zero();
   for (int n = 0; n < 3000; ++n) {
     const Vec2 dq(n % 2 == 0 ? 0.0 : 0.006, 0.0);
-    r = obs.update(model, q, dq, gravityTorque(nominalParameters(), q), dt);
+    r = obs.update(model, q, dq, gravityTorque(nominalParameters(), q), dt, dq_desired, Vec2::Zero());
   }
   return r[0];
 }
@@ -380,6 +380,83 @@ double flickerEstimateNm(FrictionVelocity where) {
 TEST(MomentumObserver, FrictionOfTheMeasuredVelocityIsTheMeanOverAFlicker) {
   EXPECT_NEAR(flickerEstimateNm(FrictionVelocity::kFiltered), 6.0, 0.05);
   EXPECT_NEAR(flickerEstimateNm(FrictionVelocity::kMeasured), 3.0, 0.05);
+}
+
+// by_motion (the rig's setting): per joint, the filtered dq while the nominal rests (a
+// hold) and the measured dq while it moves, the same flicker either way.
+TEST(MomentumObserver, FrictionVelocityByMotionPicksPerJointFromTheNominal) {
+  EXPECT_NEAR(flickerEstimateNm(FrictionVelocity::kByMotion), 6.0, 0.05);                     // a hold
+  EXPECT_NEAR(flickerEstimateNm(FrictionVelocity::kByMotion, Vec2(0.003, 0.0)), 3.0, 0.05);   // tracking
+  EXPECT_NEAR(flickerEstimateNm(FrictionVelocity::kByMotion, Vec2(0.0, 0.003)), 6.0, 0.05);   // joint 2 moves
+}
+
+// Issue 17: a real torque that arrives inside a reversal window. Without release_nm the
+// hold hides it until the window ends; with it, the never-held residual leaves the band
+// and both estimators let go. The window: a reversal at 1 s with ddq_d = 0.04 rad/s^2
+// spans 0.85 .. 1.075 s; a 10 N m step on joint 1 at 0.9 s.
+struct ReleaseRun {
+  double residual_at_1_05 = 0.0;   // inside the window still
+  double momentum_at_1_05 = 0.0;
+  double residual_half_s = -1.0;   // first time past 5 N m
+};
+
+ReleaseRun runRelease(const Vec2& release_nm) {
+  const AdaptiveController c = knownModel();
+  const LearnedModel model{&c};
+  const Vec2 q(0.0, -M_PI);
+  ReversalHoldSettings hold;
+  hold.enabled = true;
+  hold.release_nm = release_nm;
+  ResidualEstimator est;
+  EXPECT_TRUE(est.configure(EllipticSpec{}, kRate, hold));
+  MomentumObserver obs;
+  EXPECT_TRUE(obs.configure(MomentumObserverSettings{}, kRate, hold));
+  const Vec2 dt = Vec2::Constant(1.0 / kRate);
+  ReleaseRun out;
+  for (int n = 0; n < 4500; ++n) {
+    const double t = n / kRate;
+    const Vec2 dq_d = Vec2::Constant(0.04 * (t - 1.0));
+    const Vec2 ddq_d = Vec2::Constant(0.04);
+    const Vec2 ext(t >= 0.9 ? 10.0 : 0.0, 0.0);
+    const Vec2 tau = gravityTorque(nominalParameters(), q) - ext;
+    const Vec2 r = est.update(model, q, Vec2::Zero(), Vec2::Zero(), tau, dq_d, ddq_d);
+    for (int i = 0; i < kJoints; ++i) {
+      if (est.released(i)) obs.releaseHold(i);  // as ControlCycle::estimateForce does
+    }
+    const Vec2 m = obs.update(model, q, Vec2::Zero(), tau, dt, dq_d, ddq_d);
+    if (out.residual_half_s < 0.0 && r[0] > 5.0) out.residual_half_s = t;
+    if (n == 3150) {
+      out.residual_at_1_05 = r[0];
+      out.momentum_at_1_05 = m[0];
+    }
+  }
+  return out;
+}
+
+TEST(ReversalHold, ARealTorqueInsideTheWindowReleasesTheHold) {
+  const ReleaseRun held = runRelease(Vec2::Zero());
+  EXPECT_LT(std::abs(held.residual_at_1_05), 1e-9);  // hidden for the whole window
+  EXPECT_LT(std::abs(held.momentum_at_1_05), 1e-9);
+  EXPECT_GT(held.residual_half_s, 1.075);            // seen only after it
+  const ReleaseRun released = runRelease(Vec2(6.0, 6.0));
+  EXPECT_NEAR(released.residual_at_1_05, 10.0, 0.3);
+  EXPECT_NEAR(released.momentum_at_1_05, 10.0, 0.3);
+  // Past 5 N m 44 ms after the step: the never-held path crosses the 6 N m band (its
+  // filter's 18 ms delay and the rise), then the estimate's own filter takes the step.
+  EXPECT_GT(released.residual_half_s, 0.93);
+  EXPECT_LT(released.residual_half_s, 0.95);
+}
+
+// The band must stand above the artifact the hold exists for (runReversal's +-7 N m flip
+// of the learned step, with the filter's overshoot): at 10 N m the hold still keeps the
+// estimate clean; at 3 N m the artifact itself releases it.
+TEST(ReversalHold, ABandAboveTheFrictionArtifactKeepsTheHold) {
+  ReversalHoldSettings hold;
+  hold.enabled = true;
+  hold.release_nm = Vec2(10.0, 10.0);
+  EXPECT_LT(runReversal(hold).worst_nm, 1e-9);
+  hold.release_nm = Vec2(3.0, 3.0);
+  EXPECT_GT(runReversal(hold).worst_nm, 1.0);
 }
 
 TEST(Postprocess, ThresholdShrinksByTheVelocityDependentAmount) {

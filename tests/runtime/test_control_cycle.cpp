@@ -2,6 +2,7 @@
 // defined stop with the outputs at zero volts.
 #include <gtest/gtest.h>
 #include <cmath>
+#include <functional>
 #include <sstream>
 
 #include "armd/runtime/control_cycle.hpp"
@@ -227,6 +228,102 @@ TEST(Dither, ActsOnlyInTestHoldsWithItsAmplitudeAndFrequency) {
   EXPECT_LT(line(1, 0), 9.0);
   EXPECT_GT(line(1, 1), 5.0);
   EXPECT_LT(line(1, 1), 8.0);
+}
+
+// Issue 17: the dither serves the estimators in a planned test hold only; an operator hold
+// (armd ctl hold) never dithers, whatever phase the plan is in.
+TEST(Dither, NeverInAnOperatorHold) {
+  SimRig rig("config/sim_estimate_stationary.yaml",
+             {"trajectory.phases.1.duration_s=4", "trajectory.phases.3.duration_s=3",
+              "controller.dither.amplitude_nm=[6, 5]", "sim.external_force.pushes=[]"});
+  CycleStatus status = CycleStatus::kRunning;
+  rig.runUntil(12.5, &status);  // 0.8 s into the planned hold
+  ASSERT_EQ(status, CycleStatus::kRunning);
+  const std::uint64_t planned = rig.cycle->stats().dither_cycles;
+  EXPECT_GT(planned, 2000u);
+  ASSERT_TRUE(rig.cycle->applyCommand(OperatorCommand::kHold));
+  rig.runUntil(14.0, &status);
+  EXPECT_EQ(status, CycleStatus::kRunning);
+  EXPECT_EQ(rig.cycle->stats().dither_cycles, planned);  // not one cycle more
+  EXPECT_LT(rig.hal->plant().dq().norm(), 0.01);         // held
+}
+
+// The saturation stop (issue 17): 3 kHz, a 0.05 s run (150 cycles) or half of a 0.2 s
+// window (300 of 600) at one limit. Returns the cycle of the stop (-1: none in `cycles`).
+long firstStop(SaturationMonitor& m, long cycles, const std::function<double(long)>& command_nm,
+               double limit_nm, SaturationVerdict* why = nullptr) {
+  for (long n = 0; n < cycles; ++n) {
+    const double c = command_nm(n);
+    const SaturationVerdict v = m.update(std::abs(c) >= limit_nm, c >= 0.0);
+    if (v != SaturationVerdict::kOk) {
+      if (why) *why = v;
+      return n;
+    }
+  }
+  return -1;
+}
+
+TEST(SaturationWindow, AClippedSineTripsTheWindowWhereTheRunNeverLasts) {
+  SaturationMonitor m;
+  const auto configure = [&](double fraction) { m.configure(150, 600, static_cast<std::uint64_t>(fraction * 600)); };
+  // A 200 Hz sine about 33 N m with 30 N m of amplitude against a 31 N m cap: clipped in 56 %
+  // of each 15-cycle period, never more than 9 cycles in a row.
+  const auto clipped_sine = [](long n) { return 33.0 + 30.0 * std::sin(2.0 * M_PI * 200.0 * n / 3000.0); };
+  SaturationVerdict why = SaturationVerdict::kOk;
+  configure(1.0);  // the run rule alone, as before issue 17: never
+  EXPECT_EQ(firstStop(m, 30000, clipped_sine, 31.0), -1);
+  configure(0.5);  // the window: within its first 0.2 s
+  const long stop = firstStop(m, 30000, clipped_sine, 31.0, &why);
+  EXPECT_EQ(why, SaturationVerdict::kStopWindow);
+  EXPECT_GT(stop, 500);
+  EXPECT_LT(stop, 600);
+  // The same on the negative side.
+  configure(0.5);
+  EXPECT_GT(firstStop(m, 30000, [&](long n) { return -clipped_sine(n); }, 31.0), 0);
+  // Stuck at the limit: the run rule, after 0.05 s.
+  configure(0.5);
+  EXPECT_EQ(firstStop(m, 30000, [](long) { return 40.0; }, 31.0, &why), 150);
+  EXPECT_EQ(why, SaturationVerdict::kStopRun);
+  // Clipped on both peaks (a symmetric 40 N m sine: 28 % each way, like the rig-like dynamic
+  // test's chatter, 29 % at most on one side): counted, no stop.
+  configure(0.5);
+  EXPECT_EQ(firstStop(m, 30000, [](long n) { return 40.0 * std::sin(2.0 * M_PI * 200.0 * n / 3000.0); }, 31.0), -1);
+  EXPECT_GT(m.inWindow(true), 100u);
+  EXPECT_GT(m.inWindow(false), 100u);
+  // The window forgets: 250 clipped cycles, a pause of one window, 250 more.
+  configure(0.5);
+  EXPECT_EQ(firstStop(m, 2000, [](long n) { return n % 1000 < 250 && n % 10 < 9 ? 40.0 : 0.0; }, 31.0), -1);
+}
+
+// The dither plus the control torque never passes 90 % of the drive limit, and the cycles
+// the cap acted are counted: a 60 N m dither (beyond the 34.4 N m the drive gives) in the
+// idealised stationary hold.
+TEST(Dither, TheSumIsCappedBelowTheDriveLimitAndCounted) {
+  SimRig rig("config/sim_estimate_stationary.yaml",
+             {"trajectory.phases.1.duration_s=4", "trajectory.phases.3.duration_s=1", "run.control_log_rate_hz=3000",
+              "controller.dither.amplitude_nm=[30, 20]", "sim.external_force.pushes=[]"});
+  double max_nm[2] = {0, 0};
+  CycleStatus status = CycleStatus::kRunning;
+  while (status == CycleStatus::kRunning) {
+    status = rig.cycle->step();
+    ControlRecord r;
+    while (rig.control_queue.tryPop(r)) {
+      for (int i = 0; i < 2; ++i) {
+        if (r.phase == 3) max_nm[i] = std::max(max_nm[i], std::abs(r.tau_cmd_nm[i]));
+      }
+    }
+    ParamsRecord p;
+    while (rig.params_queue.tryPop(p)) {
+    }
+  }
+  EXPECT_EQ(status, CycleStatus::kFinished);
+  const CycleStats& st = rig.cycle->stats();
+  EXPECT_EQ(st.dither_cycles, 3000u);  // the 1 s hold
+  EXPECT_GT(st.dither_capped_cycles, 300u);
+  EXPECT_LT(st.dither_capped_cycles, st.dither_cycles);
+  EXPECT_EQ(st.clamped_cycles, 0u);  // the drive's own clamp never acts
+  EXPECT_NEAR(max_nm[0], kDitherCommandCapFraction * 5.0 * 0.0855 * 161 * 0.5, 1e-9);
+  EXPECT_LE(max_nm[1], kDitherCommandCapFraction * 5.0 * 0.0855 * 160 * 0.5 + 1e-9);
 }
 
 TEST(OperatorCommands, HoldAtFullSpeedBrakesWithoutJumpOrSaturation) {

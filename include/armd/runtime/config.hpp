@@ -14,12 +14,12 @@
 #include "armd/core/kinematics.hpp"
 #include "armd/core/trajectory.hpp"
 #include "armd/runtime/deadline_policy.hpp"
+#include "armd/runtime/saturation_monitor.hpp"
 #include "armd/runtime/yaml_reader.hpp"
 
 namespace armd {
 
 constexpr int kConfigSchemaVersion = 1;
-constexpr int kMaxSaturationWindowCycles = 1 << 16;  // safety.saturation_window_s at run.rate_hz
 
 struct RunSettings {
   std::string name = "armd";
@@ -73,13 +73,14 @@ struct ParamsSettings {
 
 struct SafetySettings {
   double max_tracking_error_rad = 0.5;  // |q - q_d| beyond this -> safety stop
-  // Output at its limit (or at the dither's cap) for max_saturated_s without a break, or in
-  // max_saturated_fraction of the cycles of the last saturation_window_s (an output that
-  // clips on the peaks of an oscillation, such as a clipped dither) -> safety stop (stuck
-  // encoder, blocked joint). The rig-like dynamic test's chatter peaks at 52 % (docs/config.md).
+  // Output at its limit (or at the dither's cap) for max_saturated_s without a break, or at
+  // the same limit (+ or -) in max_saturated_fraction of the cycles of the last
+  // saturation_window_s (an output that clips on the peaks of an oscillation pushed to one
+  // side, such as a dither on a blocked joint) -> safety stop (stuck encoder, blocked joint).
+  // The rig-like dynamic test's chatter reaches 29 % on one side (docs/config.md).
   double max_saturated_s = 0.05;
   double saturation_window_s = 0.2;
-  double max_saturated_fraction = 0.75;
+  double max_saturated_fraction = 0.5;
   double brake_decel_rad_s2 = 2.0;
   double max_speed_rad_s = 3.0;         // no planned phase may ask more of a joint
   double max_accel_rad_s2 = 20.0;      // operator hold/retrain: deceleration to rest from the current motion

@@ -4,8 +4,6 @@
 // configure() and start() may allocate and fail; step() is noexcept and allocation-free.
 #pragma once
 
-#include <bitset>
-
 #include <cstdint>
 
 #include "armd/core/adaptive_controller.hpp"
@@ -170,13 +168,7 @@ class ControlCycle {
   bool last_adapting_ = false;
   bool last_test_mode_ = true;
   Vec2 last_e_ = Vec2::Zero();
-  // Saturated (clamped or dither-capped) cycles over the last saturation_window_s, per joint.
-  std::bitset<kMaxSaturationWindowCycles> saturation_ring_[kJoints];
-  std::uint64_t saturation_window_cycles_ = 600;
-  std::uint64_t max_window_saturated_cycles_ = 450;
-  std::uint64_t saturation_ring_pos_ = 0;
-  std::uint64_t saturated_cycles_[kJoints] = {0, 0};  // without a break
-  std::uint64_t window_saturated_cycles_[kJoints] = {0, 0};  // in the window
+  SaturationMonitor saturation_[kJoints];  // clamped or dither-capped outputs (safety.*saturat*)
   CycleStats stats_;
   DeadlinePolicy sample_deadlines_;
   FlightRecorder recorder_;
