@@ -21,6 +21,7 @@ gtest_discover_tests(armd_core_tests DISCOVERY_TIMEOUT 60)
 add_executable(armd_runtime_tests
   runtime/test_config.cpp
   runtime/test_config_composition.cpp
+  runtime/test_rig_workflow.cpp
   runtime/test_learned_params.cpp
   runtime/test_spsc_queue.cpp
   runtime/test_sim_backend.cpp

@@ -40,6 +40,36 @@ TEST(CliMujoco, TrainingAndStationaryEstimateMeetTheIssue) {
   }
 }
 
+// Issue 17: the rig's own configs on the MuJoCo plant (config/plants/mujoco.yaml: the arm
+// in MuJoCo behind the rig-like sensor path), composed as on the rig-like plant. Training
+// within 10 % is the must (measured: +0.04 / +0.05 / -0.07 / +1.41 % in the controller's
+// units); the tasks load the trained model and run with their experiments (measured:
+// stationary main max 1.7 / 3.3 / 2.3 N, observer 7.5 ms; dynamic main RMS 0.49 / 1.01 /
+// 0.76 N; compliance deflection -6.3 %).
+TEST(CliMujoco, RigConfigsOnTheMujocoPlant) {
+  TempDir dir;
+  const std::string plant = " --config config/plants/mujoco.yaml";
+  const auto train = runArmdBinary("--config config/train.yaml" + plant + " --log-dir " + dir / "train");
+  ASSERT_EQ(train.exit_code, 0) << train.output;
+  const YAML::Node s = summaryOf(dir / "train");
+  EXPECT_EQ(s["backend"].as<std::string>(), "mujoco");
+  for (const char* k : {"a1", "a3", "a8", "a9"}) {
+    EXPECT_LE(std::abs(s["significant_error_controller_units_pct"][k].as<double>()), 10.0) << k;
+  }
+  const std::string load = " --set params.load=" + dir / "train/learned_params.yaml";
+  const auto est = runArmdBinary("--config config/estimate.yaml" + plant +
+                                 " --config config/experiments/estimate_pushes.yaml" + load + " --log-dir " +
+                                 dir / "estimate");
+  ASSERT_EQ(est.exit_code, 0) << est.output;
+  const YAML::Node t = summaryOf(dir / "estimate")["force_estimate"]["truth"];
+  ASSERT_TRUE(t.IsMap());
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_LE(t["main"]["max_n"][k].as<double>(), 7.0) << "axis " << k;
+    EXPECT_LE(t["main"]["rms_n"][k].as<double>(), 1.0) << "axis " << k;
+  }
+  EXPECT_LE(t["shadow"]["delay_ms"].as<double>(), 10.0);
+}
+
 TEST(CliMujoco, AdmittanceOnTheJr3SettlesAgainstTheMujocoWall) {
   TempDir dir;
   const auto r = runArmdBinary("--config config/mujoco_wall.yaml --log-dir " + dir.path());

@@ -270,26 +270,6 @@ TEST(CliForce, DynamicEstimateMeetsTheTargets) {
   expectForceEstimateMeetsTheIssue(summaryOf(dir.path())["force_estimate"]);
 }
 
-// Issue 9: training on the rig-like arm (stiction, ripple, Km and monitor gain errors,
-// one-cycle delay, current-loop lag, quantisation, noise) scored in the controller's units
-// and by the frozen model's torque along two trajectories not used in training.
-TEST(CliRig, RigLikeTrainingMeetsTheIssueTargets) {
-  TempDir dir;
-  const auto r = runArmdBinary("--config config/sim_rig_train.yaml --log-dir " + dir.path());
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  const YAML::Node s = summaryOf(dir.path());
-  for (const char* a : {"a1", "a3", "a8", "a9"}) {
-    EXPECT_LE(std::abs(s["significant_error_controller_units_pct"][a].as<double>()), 10.0) << a;
-  }
-  for (int i = 0; i < 2; ++i) {
-    EXPECT_LE(s["friction_outside_stiction_band"]["error_pct_of_peak"][i].as<double>(), 10.0) << "joint " << i + 1;
-    EXPECT_LE(s["validation"]["torque_rms_error_pct"][i].as<double>(), 10.0) << "joint " << i + 1;
-    EXPECT_GT(s["validation"]["torque_rms_error_pct"][i].as<double>(), 0.5) << "a plant this rough is never exact";
-  }
-  EXPECT_EQ(s["validation"]["phases"].size(), 2u);
-  EXPECT_EQ(s["validation"]["samples"].as<double>(), 120000.0);  // 2 x 20 s at 3 kHz
-}
-
 TEST(CliForce, ForceProfileCsvDrivesTheSimulationAndBadFilesAreRejected) {
   TempDir dir;
   // The hold starts at 69.1 s after 60 s of training; a 20 N push along z from 70.5 s.
@@ -617,19 +597,32 @@ TEST(CliRig, WithoutTheHardwareTrainExitsThreeNamingTheDeviceAndWritesNothing) {
 }
 #endif
 
-TEST(CliRig, RigConfigsRunAgainstTheSimulatedArm) {
-  // The rig's train -> estimate -> compliance chain, with hal.backend sim (virtual clock):
-  // the shipped rig configs are consistent and their learned parameters load.
+// Issue 17: --config repeats; --check takes the same arguments; each composition error
+// names its file (and line) and exits 2 with nothing written.
+TEST(CliRig, ComposedConfigsCheckRunAndRefuseWithTheFileNamed) {
   TempDir dir;
-  const auto train = runArmdBinary("--config config/train.yaml --set hal.backend=sim --log-dir " + dir / "train" +
-                                   " --set trajectory.phases.1.duration_s=60");
-  ASSERT_EQ(train.exit_code, 0) << train.output;
-  for (const char* cfg : {"estimate", "compliance"}) {
-    const auto r = runArmdBinary(std::string("--config config/") + cfg + ".yaml --set hal.backend=sim --log-dir " +
-                                 dir / cfg + " --set params.load=" + dir / "train/learned_params.yaml" +
-                                 " --set trajectory.phases.1.duration_s=5");
-    EXPECT_EQ(r.exit_code, 0) << cfg << "\n" << r.output;
-    EXPECT_EQ(summaryOf(dir / cfg)["force_estimate"]["reference"].as<std::string>(), "sensor") << cfg;
+  const std::string rig = "--config config/estimate.yaml --config config/plants/rig_like.yaml --set 'params.load=\"\"'";
+  const auto check = runArmdBinary(rig + " --config config/experiments/estimate_pushes.yaml --check");
+  EXPECT_EQ(check.exit_code, 0) << check.output;
+  EXPECT_NE(check.output.find("configuration config/estimate.yaml + config/plants/rig_like.yaml + "
+                              "config/experiments/estimate_pushes.yaml is valid"),
+            std::string::npos)
+      << check.output;
+  test::writeFile(dir / "typo.yaml", "armd_config: 1\nsim:\n  seed: 2\n  sed: 3\n");
+  test::writeFile(dir / "clash.yaml", "armd_config: 1\nsim:\n  friction: 5\n");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {" --config " + dir / "typo.yaml", dir / "typo.yaml:4: sim.sed: unknown key"},
+      {" --config " + dir / "clash.yaml",
+       dir / "clash.yaml:3: sim.friction: a single value here, but a map of keys in config/plants/rig_like.yaml:"},
+      {" --config " + dir / "missing.yaml", dir / "missing.yaml"},
+  };
+  for (const auto& [extra, message] : cases) {
+    for (const char* mode : {" --check", ""}) {
+      const auto r = runArmdBinary(rig + extra + mode + " --log-dir " + dir / "run");
+      EXPECT_EQ(r.exit_code, 2) << extra << mode << "\n" << r.output;
+      EXPECT_NE(r.output.find(message), std::string::npos) << r.output;
+      EXPECT_FALSE(exists(dir / "run"));
+    }
   }
 }
 
