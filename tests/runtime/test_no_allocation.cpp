@@ -2,6 +2,7 @@
 // and counted per thread around every step() over hundreds of thousands of cycles.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <memory>
 
 #include "alloc_counter.hpp"
@@ -86,6 +87,57 @@ TEST(ControlCycle, StepAllocatesNothing) {
 }
 
 // The stop paths allocate nothing either: a deadline stop (stalled read) and a safety stop.
+// The rig's estimation configs on the rig-like plant (issue 17): the learned Coulomb step,
+// the dither and its cap, the windowed saturation monitor, by_motion friction, the
+// reversal hold with its release band, the JR3 reference and the truth scoring stream.
+TEST(ControlCycle, RigConfigsOnTheRigLikePlantAllocateNothing) {
+  for (const char* task : {"estimate", "estimate_dynamic"}) {
+    const std::string src = ARMD_SOURCE_DIR;
+    LoadedConfig loaded;
+    loadConfig({src + "/config/" + task + ".yaml", src + "/config/plants/rig_like.yaml",
+                src + (std::string(task) == "estimate" ? "/config/experiments/estimate_pushes.yaml"
+                                                       : "/config/experiments/estimate_dynamic_pushes.yaml")},
+               {"params.load=\"\"", "run.control_log_rate_hz=3000",
+                "controller.initial_a_hat=[1.0, 0, 1.0, 0, 0, 0, 0, -3.1, 0.22]",
+                "controller.dither.amplitude_nm=[30, 20]"},
+               &loaded);
+    sim::SimBackend hal(sim::readSimSettings(simSection(loaded), loaded.config));
+    SpscQueue<ControlRecord> control_queue(1 << 12);
+    SpscQueue<ParamsRecord> params_queue(16);
+    SpscQueue<EstimateRecord> estimate_queue(1 << 12);
+    ControlCycle cycle(loaded.config, hal, control_queue, params_queue);
+    cycle.setEstimateLog(&estimate_queue);
+    std::string error;
+    ASSERT_TRUE(cycle.configure(&error)) << error;
+    cycle.start();
+    const std::uint64_t before = test::allocationCount();
+    CycleStatus status = CycleStatus::kRunning;
+    std::uint64_t steps = 0, truth_samples = 0;
+    while (status == CycleStatus::kRunning) {
+      {
+        test::CountingScope scope;
+        status = cycle.step();
+      }
+      ++steps;
+      ControlRecord r;
+      while (control_queue.tryPop(r)) {
+      }
+      ParamsRecord p;
+      while (params_queue.tryPop(p)) {
+      }
+      EstimateRecord e;
+      while (estimate_queue.tryPop(e)) truth_samples += std::isfinite(e.f_truth_n[0]) ? 1 : 0;
+    }
+    EXPECT_EQ(test::allocationCount() - before, 0u) << task;
+    EXPECT_GT(steps, 100000u) << task;
+    EXPECT_GT(truth_samples, 30000u) << task;
+    if (std::string(task) == "estimate") {
+      EXPECT_GT(cycle.stats().dither_cycles, 100000u);
+      EXPECT_GT(cycle.stats().dither_capped_cycles, 0u);  // 30 N m against a 31 N m cap
+    }
+  }
+}
+
 TEST(ControlCycle, DeadlineAndSafetyStopsAllocateNothing) {
   for (const char* fault : {"{type: stall, time_s: 2, duration_s: 0.03}", "{type: nan_current, time_s: 2, joint: 1}"}) {
     LoadedConfig loaded;
