@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "armd/runtime/config.hpp"
+#include "../support/config_errors.hpp"
 #include "../support/test_util.hpp"
 #include "sim/sim_config.hpp"
 
@@ -114,14 +115,7 @@ std::vector<std::string> rigDynamic() {
 }
 
 std::string composedError(const std::vector<std::string>& files, std::vector<std::string> sets = {}) {
-  try {
-    LoadedConfig loaded;
-    loadConfig(files, sets, &loaded);
-    if (loaded.config.backend == "sim") sim::readSimSettings(simSection(loaded), loaded.config);
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "";
+  return test::composedLoadError(files, sets);
 }
 
 TEST(Config, ReversalHoldIsReadAndValidated) {

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "armd/runtime/config.hpp"
+#include "../support/config_errors.hpp"
 #include "../support/test_util.hpp"
 #include "sim/sim_config.hpp"
 
@@ -18,14 +19,7 @@ using test::sourcePath;
 using test::TempDir;
 
 std::string loadError(const std::vector<std::string>& files, const std::vector<std::string>& sets = {}) {
-  try {
-    LoadedConfig loaded;
-    loadConfig(files, sets, &loaded);
-    if (loaded.config.backend == "sim") sim::readSimSettings(simSection(loaded), loaded.config);
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "";
+  return test::composedLoadError(files, sets);
 }
 
 constexpr const char* kBase =
