@@ -81,7 +81,8 @@ if killed and os.path.exists(os.path.join(d, "summary.json")):
     problems.append("summary.json present after a SIGKILL")
 # No mixing: either the killed run never reached the directory (all files older), or every
 # file in it is this run's.
-files = glob.glob(os.path.join(d, "*"))
+# previous/ holds the earlier run's learned parameters, moved there by --replace (issue 18).
+files = [p for p in glob.glob(os.path.join(d, "*")) if os.path.basename(p) != "previous"]
 older = [os.path.basename(p) for p in files if os.stat(p).st_mtime_ns < start_ns - 10_000_000]
 if older and len(older) != len(files):
     problems.append(f"files of an earlier run beside this run's: {older}")

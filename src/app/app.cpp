@@ -75,7 +75,7 @@ std::uint64_t expectedLogBytes(const Config& cfg, const PlanReport& plan) {
 }
 
 // Throws ConfigError (before motion: exit 2).
-void writeEffectiveConfig(const RunContext& ctx, const LogDirectory& dir) {
+void writeEffectiveConfig(const RunContext& ctx, LogDirectory& dir) {
   YAML::Emitter e;
   e.SetDoublePrecision(17);
   std::string files;
@@ -189,6 +189,7 @@ int execute(RunContext& ctx) {
   if (!dir.open(ctx.log_dir, cfg.run.replace_outputs || ctx.replace_outputs, expectedLogBytes(cfg, ctx.plan), &error)) {
     throw ConfigError(error);
   }
+  for (const std::string& what : dir.replaced()) spdlog::info("--replace: {} in {}", what, ctx.log_dir);
   writeEffectiveConfig(ctx, dir);
 
   LogQueues queues;

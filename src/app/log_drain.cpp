@@ -11,7 +11,7 @@
 namespace armd {
 
 namespace {
-int createOrThrow(const LogDirectory& dir, const std::string& name) {
+int createOrThrow(LogDirectory& dir, const std::string& name) {
   std::string error;
   const int fd = dir.createFile(name, &error);
   if (fd < 0) throw ConfigError(error);

@@ -9,14 +9,15 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <algorithm>
 #include <cstring>
 
 namespace armd {
 
 namespace {
 
-constexpr const char* kLockName = ".armd.lock";
 constexpr const char* kReservePrefix = ".armd-reserve-";
+constexpr std::size_t kMaxManifestBytes = 1 << 20;
 
 std::string errnoText(int err) { return std::strerror(err); }
 
@@ -38,6 +39,31 @@ std::string makeDirectories(const std::string& dir) {
   return "";
 }
 
+// A component of the path that is a symlink owned by another user (neither us nor the
+// directory's owner) in a sticky directory: anyone may have planted it there. "" if none.
+std::string untrustedSymlink(const std::string& path) {
+  std::size_t pos = path[0] == '/' ? 1 : 0;
+  while (pos <= path.size()) {
+    std::size_t slash = path.find('/', pos);
+    if (slash == std::string::npos) slash = path.size();
+    const std::string prefix = path.substr(0, slash);
+    pos = slash + 1;
+    if (prefix.empty() || prefix.back() == '/') continue;
+    struct stat link;
+    if (::lstat(prefix.c_str(), &link) != 0) return "";  // not there yet: created by us
+    if (!S_ISLNK(link.st_mode)) continue;
+    const std::size_t cut = prefix.rfind('/');
+    const std::string parent = cut == std::string::npos ? "." : cut == 0 ? "/" : prefix.substr(0, cut);
+    struct stat dir;
+    if (::stat(parent.c_str(), &dir) != 0) continue;
+    if ((dir.st_mode & S_ISVTX) && link.st_uid != ::geteuid() && link.st_uid != dir.st_uid) {
+      return prefix + ": a symlink owned by uid " + std::to_string(link.st_uid) + " in the sticky directory " + parent +
+             "; refused (another user could point it anywhere); give the real path";
+    }
+  }
+  return "";
+}
+
 bool isRunOutput(const std::string& name) {
   if (name.rfind(kReservePrefix, 0) == 0) return true;
   for (const char* out : kOutputNames) {
@@ -45,6 +71,10 @@ bool isRunOutput(const std::string& name) {
     if (name == o || name.rfind(o + ".tmp.", 0) == 0) return true;
   }
   return false;
+}
+
+bool isLearnedParams(const std::string& name) {
+  return name == "learned_params.yaml" || name == "learned_params_at_fault.yaml";
 }
 
 bool writeAll(int fd, const std::string& content, off_t offset) {
@@ -61,6 +91,67 @@ bool writeAll(int fd, const std::string& content, off_t offset) {
   return true;
 }
 
+std::int64_t mtimeNs(const struct stat& st) {
+  return static_cast<std::int64_t>(st.st_mtim.tv_sec) * 1000000000LL + st.st_mtim.tv_nsec;
+}
+
+// The manifest an earlier run left: "pid N" and lines "g|f inode size mtime_ns name".
+// Unreadable or absent: nothing is known to be armd's.
+std::vector<LogDirectory::Entry> readManifest(int dir_fd, std::string* pid) {
+  std::vector<LogDirectory::Entry> out;
+  const int fd = ::openat(dir_fd, kManifestName, O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) return out;
+  struct stat st;
+  std::string text;
+  if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_nlink == 1 &&
+      static_cast<std::size_t>(st.st_size) <= kMaxManifestBytes) {
+    text.resize(static_cast<std::size_t>(st.st_size));
+    const ssize_t n = ::pread(fd, text.data(), text.size(), 0);
+    text.resize(n > 0 ? static_cast<std::size_t>(n) : 0);
+  }
+  ::close(fd);
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    std::size_t eol = text.find('\n', pos);
+    if (eol == std::string::npos) eol = text.size();
+    const std::string line = text.substr(pos, eol - pos);
+    pos = eol + 1;
+    if (line.rfind("pid ", 0) == 0) {
+      if (pid) *pid = line.substr(4);
+      continue;
+    }
+    char state = 0;
+    unsigned long long inode = 0, size = 0;
+    long long mtime = 0;
+    int consumed = 0;
+    if (std::sscanf(line.c_str(), "%c %llu %llu %lld %n", &state, &inode, &size, &mtime, &consumed) != 4 ||
+        (state != 'g' && state != 'f') || consumed <= 0 || static_cast<std::size_t>(consumed) >= line.size()) {
+      continue;
+    }
+    out.push_back({line.substr(static_cast<std::size_t>(consumed)), inode, size, mtime, state == 'g'});
+  }
+  return out;
+}
+
+const LogDirectory::Entry* findEntry(const std::vector<LogDirectory::Entry>& entries, const std::string& name) {
+  for (const LogDirectory::Entry& e : entries) {
+    if (e.name == name) return &e;
+  }
+  return nullptr;
+}
+
+// The file (relative to dir_fd) is what the manifest says armd left there.
+bool matchesManifest(int dir_fd, const std::string& name, const std::vector<LogDirectory::Entry>& entries) {
+  const LogDirectory::Entry* e = findEntry(entries, name);
+  struct stat st;
+  if (e == nullptr || ::fstatat(dir_fd, name.c_str(), &st, AT_SYMLINK_NOFOLLOW) != 0 || !S_ISREG(st.st_mode)) {
+    return false;
+  }
+  if (static_cast<std::uint64_t>(st.st_ino) != e->inode) return false;
+  const auto size = static_cast<std::uint64_t>(st.st_size);
+  return e->growing ? size >= e->size : size == e->size && mtimeNs(st) == e->mtime_ns;
+}
+
 }  // namespace
 
 std::uint64_t LogDirectory::reserveBytes(ReserveSlot slot) {
@@ -69,14 +160,75 @@ std::uint64_t LogDirectory::reserveBytes(ReserveSlot slot) {
 }
 
 LogDirectory::~LogDirectory() {
+  std::lock_guard<std::mutex> lock(mutex_);
   for (Reserve& r : reserves_) {
     if (r.fd >= 0) {
       ::close(r.fd);
       ::unlinkat(dir_fd_, r.temp_name.c_str(), 0);
+      forgetLocked(r.temp_name);
     }
   }
-  if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the flock; the lock file stays (no unlink race)
-  if (dir_fd_ >= 0) ::close(dir_fd_);
+  if (dir_fd_ >= 0 && owns_manifest_) {
+    // What grew during the run is final now: the next --replace checks it whole.
+    for (Entry& e : manifest_) {
+      if (e.growing) noteLocked(e.name, false);
+    }
+    std::string ignored;
+    writeManifestLocked(&ignored);
+  }
+  if (dir_fd_ >= 0) ::close(dir_fd_);  // releases the flock
+}
+
+void LogDirectory::noteLocked(const std::string& name, bool growing) {
+  struct stat st;
+  if (::fstatat(dir_fd_, name.c_str(), &st, AT_SYMLINK_NOFOLLOW) != 0) return;
+  Entry entry{name, static_cast<std::uint64_t>(st.st_ino), static_cast<std::uint64_t>(st.st_size), mtimeNs(st),
+              growing};
+  for (Entry& e : manifest_) {
+    if (e.name == name) {
+      e = entry;
+      return;
+    }
+  }
+  manifest_.push_back(entry);
+}
+
+void LogDirectory::forgetLocked(const std::string& name) {
+  for (std::size_t i = 0; i < manifest_.size(); ++i) {
+    if (manifest_[i].name == name) {
+      manifest_.erase(manifest_.begin() + static_cast<std::ptrdiff_t>(i));
+      return;
+    }
+  }
+}
+
+bool LogDirectory::writeManifestLocked(std::string* error) {
+  std::string text = "# armd: the files armd wrote here (state inode size mtime_ns name); --replace removes only these\n";
+  text += "pid " + std::to_string(::getpid()) + "\n";
+  for (const Entry& e : manifest_) {
+    char line[128];
+    std::snprintf(line, sizeof line, "%c %llu %llu %lld ", e.growing ? 'g' : 'f',
+                  static_cast<unsigned long long>(e.inode), static_cast<unsigned long long>(e.size),
+                  static_cast<long long>(e.mtime_ns));
+    text += line + e.name + "\n";
+  }
+  const std::string temp = std::string(kManifestName) + ".tmp." + std::to_string(::getpid());
+  ::unlinkat(dir_fd_, temp.c_str(), 0);  // our own temporary of a write that failed
+  const int fd = ::openat(dir_fd_, temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    *error = path_ + ": cannot write into the log directory (" + kManifestName + "): " + errnoText(errno);
+    return false;
+  }
+  const bool ok = writeAll(fd, text, 0) && ::fsync(fd) == 0;
+  const int err = errno;
+  ::close(fd);
+  if (!ok || ::renameat(dir_fd_, temp.c_str(), dir_fd_, kManifestName) != 0) {
+    *error = path_ + "/" + kManifestName + ": cannot write: " + errnoText(ok ? errno : err);
+    ::unlinkat(dir_fd_, temp.c_str(), 0);
+    return false;
+  }
+  ::fsync(dir_fd_);
+  return true;
 }
 
 bool LogDirectory::open(const std::string& path, bool replace, std::uint64_t expected_log_bytes, std::string* error) {
@@ -85,35 +237,35 @@ bool LogDirectory::open(const std::string& path, bool replace, std::uint64_t exp
     return false;
   }
   path_ = path;
+  const std::string untrusted = untrustedSymlink(path);
+  if (!untrusted.empty()) {
+    *error = untrusted;
+    return false;
+  }
   const std::string made = makeDirectories(path);
   if (!made.empty()) {
     *error = made;
     return false;
   }
-  dir_fd_ = ::open(path.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dir_fd_ < 0) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) {
     *error = path + ": cannot open the log directory: " + errnoText(errno);
     return false;
   }
-  lock_fd_ = ::openat(dir_fd_, kLockName, O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
-  if (lock_fd_ < 0) {
-    *error = path + ": cannot write into the log directory (" + kLockName + "): " + errnoText(errno);
-    return false;
-  }
-  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-    char pid[32] = {0};
-    const ssize_t n = ::pread(lock_fd_, pid, sizeof pid - 1, 0);
-    *error = path + ": another armd run" + (n > 0 ? " (pid " + std::string(pid, static_cast<std::size_t>(n)) + ")" : "") +
+  // The lock is the directory's own flock: no file to truncate or to be hard-linked.
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    std::string pid;
+    readManifest(fd, &pid);
+    ::close(fd);
+    *error = path + ": another armd run" + (pid.empty() ? "" : " (pid " + pid + ")") +
              " is writing into this log directory";
     return false;
   }
-  const std::string me = std::to_string(::getpid());
-  if (::ftruncate(lock_fd_, 0) != 0 || !writeAll(lock_fd_, me, 0)) {
-    *error = path + ": cannot write into the log directory: " + errnoText(errno);
-    return false;
-  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  dir_fd_ = fd;
 
-  // An earlier run's outputs: refused, or removed before anything new is written.
+  // An earlier run's outputs: refused, or (--replace) checked against its manifest and then
+  // removed or moved before anything new is written.
   std::vector<std::string> earlier;
   const int scan_fd = ::dup(dir_fd_);
   DIR* d = scan_fd >= 0 ? ::fdopendir(scan_fd) : nullptr;
@@ -126,6 +278,7 @@ bool LogDirectory::open(const std::string& path, bool replace, std::uint64_t exp
     if (isRunOutput(e->d_name)) earlier.push_back(e->d_name);
   }
   ::closedir(d);
+  std::sort(earlier.begin(), earlier.end());
   if (!earlier.empty() && !replace) {
     std::string list;
     for (std::size_t i = 0; i < earlier.size() && i < 4; ++i) list += (i ? ", " : "") + earlier[i];
@@ -134,13 +287,70 @@ bool LogDirectory::open(const std::string& path, bool replace, std::uint64_t exp
              "); pass --replace (or run.replace_outputs: true) to remove them first, or choose another --log-dir";
     return false;
   }
-  for (const std::string& name : earlier) {
-    if (::unlinkat(dir_fd_, name.c_str(), 0) != 0 && errno != ENOENT) {
-      *error = path + "/" + name + ": cannot remove the earlier run's file: " + errnoText(errno);
+  const std::vector<Entry> before = readManifest(dir_fd_, nullptr);
+  int previous_fd = -1;
+  struct PreviousCloser {
+    int* fd;
+    ~PreviousCloser() {
+      if (*fd >= 0) ::close(*fd);
+    }
+  } close_previous{&previous_fd};
+  bool moves = false;
+  for (const std::string& name : earlier) {  // everything is checked before anything is touched
+    if (!matchesManifest(dir_fd_, name, before)) {
+      *error = path + "/" + name + ": has the name of an armd output but is not what an earlier armd run left here " +
+               "(not in " + kManifestName + ", or changed since); nothing was removed: move it away yourself or " +
+               "choose another --log-dir";
       return false;
+    }
+    moves = moves || isLearnedParams(name);
+  }
+  if (moves) {
+    if (::mkdirat(dir_fd_, kPreviousDir, 0755) != 0 && errno != EEXIST) {
+      *error = path + "/" + kPreviousDir + ": cannot create: " + errnoText(errno);
+      return false;
+    }
+    previous_fd = ::openat(dir_fd_, kPreviousDir, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+    if (previous_fd < 0) {
+      *error = path + "/" + kPreviousDir + ": cannot open as a directory: " + errnoText(errno);
+      return false;
+    }
+    for (const std::string& name : earlier) {
+      const std::string target = std::string(kPreviousDir) + "/" + name;
+      struct stat st;
+      if (isLearnedParams(name) && ::fstatat(previous_fd, name.c_str(), &st, AT_SYMLINK_NOFOLLOW) == 0 &&
+          !matchesManifest(dir_fd_, target, before)) {
+        *error = path + "/" + target + ": is not the generation an earlier armd run moved there; nothing was " +
+                 "removed: move it away yourself or choose another --log-dir";
+        return false;
+      }
+    }
+  }
+  for (const Entry& e : before) {  // earlier generations that stay
+    if (e.name.rfind(std::string(kPreviousDir) + "/", 0) == 0 && matchesManifest(dir_fd_, e.name, before)) {
+      manifest_.push_back(e);
+    }
+  }
+  for (const std::string& name : earlier) {
+    if (isLearnedParams(name)) {
+      if (::renameat(dir_fd_, name.c_str(), previous_fd, name.c_str()) != 0) {
+        *error = path + "/" + name + ": cannot move into " + kPreviousDir + "/: " + errnoText(errno);
+        return false;
+      }
+      forgetLocked(std::string(kPreviousDir) + "/" + name);
+      noteLocked(std::string(kPreviousDir) + "/" + name, false);
+      replaced_.push_back("moved " + name + " to " + kPreviousDir + "/" + name);
+    } else {
+      if (::unlinkat(dir_fd_, name.c_str(), 0) != 0 && errno != ENOENT) {
+        *error = path + "/" + name + ": cannot remove the earlier run's file: " + errnoText(errno);
+        return false;
+      }
+      replaced_.push_back("removed " + name);
     }
   }
   if (!earlier.empty()) ::fsync(dir_fd_);
+  owns_manifest_ = true;  // the earlier run's manifest is read and its files dealt with
+  if (!writeManifestLocked(error)) return false;
 
   const std::uint64_t reserve = reserveBytes(ReserveSlot::kLearnedParams) + reserveBytes(ReserveSlot::kSummary);
   const std::uint64_t free_bytes = freeBytes();
@@ -154,6 +364,7 @@ bool LogDirectory::open(const std::string& path, bool replace, std::uint64_t exp
     *error = path + msg;
     return false;
   }
+  const std::string me = std::to_string(::getpid());
   const char* slot_names[2] = {"learned_params", "summary"};
   for (int s = 0; s < 2; ++s) {
     Reserve& r = reserves_[s];
@@ -163,13 +374,14 @@ bool LogDirectory::open(const std::string& path, bool replace, std::uint64_t exp
       *error = path + "/" + r.temp_name + ": cannot create: " + errnoText(errno);
       return false;
     }
+    noteLocked(r.temp_name, true);
     const int rc = ::posix_fallocate(r.fd, 0, static_cast<off_t>(reserveBytes(static_cast<ReserveSlot>(s))));
     if (rc != 0) {
       *error = path + ": cannot reserve space for the " + slot_names[s] + ": " + errnoText(rc);
       return false;
     }
   }
-  return true;
+  return writeManifestLocked(error);
 }
 
 std::uint64_t LogDirectory::freeBytes() const {
@@ -178,48 +390,80 @@ std::uint64_t LogDirectory::freeBytes() const {
   return static_cast<std::uint64_t>(vfs.f_bavail) * vfs.f_frsize;
 }
 
-int LogDirectory::createFile(const std::string& name, std::string* error) const {
+int LogDirectory::createFile(const std::string& name, std::string* error) {
+  std::lock_guard<std::mutex> lock(mutex_);
   const int fd = ::openat(dir_fd_, name.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
-  if (fd < 0) *error = path_ + "/" + name + ": cannot create: " + errnoText(errno);
+  if (fd < 0) {
+    *error = path_ + "/" + name + ": cannot create: " + errnoText(errno);
+    return fd;
+  }
+  noteLocked(name, true);
+  std::string ignored;  // a manifest that cannot be written only makes a later --replace refuse the file
+  writeManifestLocked(&ignored);
   return fd;
 }
 
-bool LogDirectory::writeAtomic(const std::string& name, const std::string& content, std::string* error) const {
+bool LogDirectory::writeAtomic(const std::string& name, const std::string& content, std::string* error) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return writeAtomicLocked(name, content, error);
+}
+
+bool LogDirectory::writeAtomicLocked(const std::string& name, const std::string& content, std::string* error) {
   static int counter = 0;
   const std::string temp = name + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(++counter);
-  const int fd = createFile(temp, error);
-  if (fd < 0) return false;
+  const int fd = ::openat(dir_fd_, temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    *error = path_ + "/" + temp + ": cannot create: " + errnoText(errno);
+    return false;
+  }
+  std::string ignored;
+  noteLocked(temp, true);
+  writeManifestLocked(&ignored);
   if (!writeAll(fd, content, 0) || ::fsync(fd) != 0) {
     *error = path_ + "/" + name + ": write failed: " + errnoText(errno);
     ::close(fd);
     ::unlinkat(dir_fd_, temp.c_str(), 0);
+    forgetLocked(temp);
+    writeManifestLocked(&ignored);
     return false;
   }
   if (::close(fd) != 0 || ::renameat(dir_fd_, temp.c_str(), dir_fd_, name.c_str()) != 0) {
     *error = path_ + "/" + name + ": cannot move into place: " + errnoText(errno);
     ::unlinkat(dir_fd_, temp.c_str(), 0);
+    forgetLocked(temp);
+    writeManifestLocked(&ignored);
     return false;
   }
   ::fsync(dir_fd_);
+  forgetLocked(temp);
+  noteLocked(name, false);
+  writeManifestLocked(&ignored);
   return true;
 }
 
 bool LogDirectory::writeReserved(ReserveSlot slot, const std::string& name, const std::string& content,
                                  std::string* error) {
+  std::lock_guard<std::mutex> lock(mutex_);
   Reserve& r = reserves_[static_cast<int>(slot)];
-  if (r.fd < 0) return writeAtomic(name, content, error);
+  if (r.fd < 0) return writeAtomicLocked(name, content, error);
   const int fd = r.fd;
   r.fd = -1;
   const bool written = writeAll(fd, content, 0) && ::ftruncate(fd, static_cast<off_t>(content.size())) == 0 &&
                        ::fsync(fd) == 0;
   const int err = errno;
   ::close(fd);
+  std::string ignored;
   if (!written || ::renameat(dir_fd_, r.temp_name.c_str(), dir_fd_, name.c_str()) != 0) {
     *error = path_ + "/" + name + ": write failed even into the reserved space: " + errnoText(written ? errno : err);
     ::unlinkat(dir_fd_, r.temp_name.c_str(), 0);
+    forgetLocked(r.temp_name);
+    writeManifestLocked(&ignored);
     return false;
   }
   ::fsync(dir_fd_);
+  forgetLocked(r.temp_name);
+  noteLocked(name, false);
+  writeManifestLocked(&ignored);  // on a full disk the old manifest still lists the reserve's inode
   return true;
 }
 

@@ -49,11 +49,22 @@ TEST(LogDirectory, OneRunAtATime) {
       << error;
 }
 
+// What an earlier run wrote, through LogDirectory as armd writes it.
+void writeAnEarlierRun(const std::string& dir, const std::string& learned = "a_hat: [1]\n") {
+  LogDirectory d;
+  std::string error;
+  ASSERT_TRUE(d.open(dir, true, 0, &error)) << error;
+  const int fd = d.createFile("control.csv", &error);
+  ASSERT_GE(fd, 0) << error;
+  ASSERT_EQ(::write(fd, "t_s\n1\n", 6), 6);  // grows after the manifest noted it
+  ::close(fd);
+  ASSERT_TRUE(d.writeAtomic("learned_params.yaml", learned, &error)) << error;
+  ASSERT_TRUE(d.writeReserved(ReserveSlot::kSummary, "summary.json", "{\"exit_reason\": \"completed\"}\n", &error));
+}
+
 TEST(LogDirectory, RefusesAnEarlierRunsOutputsUnlessToldToReplaceThem) {
   TempDir dir;
-  ASSERT_EQ(::mkdir((dir / "run").c_str(), 0755), 0);
-  writeFile(dir / "run/summary.json", "{\"exit_reason\": \"completed\"}\n");  // a killed run's stale summary
-  writeFile(dir / "run/control.csv", "t_s\n1\n");
+  writeAnEarlierRun(dir / "run");
   writeFile(dir / "run/notes.txt", "the operator's own file\n");
   std::string error;
   {
@@ -68,12 +79,76 @@ TEST(LogDirectory, RefusesAnEarlierRunsOutputsUnlessToldToReplaceThem) {
     ASSERT_TRUE(d.open(dir / "run", true, 0, &error)) << error;
     EXPECT_FALSE(exists(dir / "run/summary.json"));  // removed before anything new is written
     EXPECT_FALSE(exists(dir / "run/control.csv"));
-    EXPECT_TRUE(exists(dir / "run/notes.txt"));      // not ours: kept
+    EXPECT_FALSE(exists(dir / "run/learned_params.yaml"));
+    EXPECT_EQ(readFile(dir / "run/previous/learned_params.yaml"), "a_hat: [1]\n");  // moved, not deleted
+    EXPECT_TRUE(exists(dir / "run/notes.txt"));  // not ours: kept
+    EXPECT_EQ(d.replaced(), (std::vector<std::string>{"removed control.csv",
+                                                      "moved learned_params.yaml to previous/learned_params.yaml",
+                                                      "removed summary.json"}));
     ASSERT_TRUE(d.writeReserved(ReserveSlot::kSummary, "summary.json", "{}\n", &error)) << error;
   }
-  // Unused reserves and temporaries are gone; the lock file stays.
-  EXPECT_EQ(filesIn(dir / "run"), (std::vector<std::string>{".armd.lock", "notes.txt", "summary.json"}));
+  // Unused reserves and temporaries are gone; no lock file is written, the manifest stays.
+  EXPECT_EQ(filesIn(dir / "run"),
+            (std::vector<std::string>{".armd-manifest", "notes.txt", "previous", "summary.json"}));
   EXPECT_EQ(readFile(dir / "run/summary.json"), "{}\n");
+}
+
+// Issue 18: --replace removes by origin, not by name.
+TEST(LogDirectory, ReplaceRefusesAFileWithAnOutputsNameThatArmdDidNotWrite) {
+  TempDir dir;
+  std::string error;
+  // The user's own file with an output's name, in a directory armd never used.
+  ASSERT_EQ(::mkdir((dir / "foreign").c_str(), 0755), 0);
+  writeFile(dir / "foreign/params.csv", "the user's parameters\n");
+  {
+    LogDirectory d;
+    EXPECT_FALSE(d.open(dir / "foreign", true, 0, &error));
+    EXPECT_NE(error.find(dir / "foreign/params.csv: has the name of an armd output but is not what an earlier armd "
+                               "run left here"),
+              std::string::npos)
+        << error;
+  }
+  EXPECT_EQ(readFile(dir / "foreign/params.csv"), "the user's parameters\n");
+  // armd's own outputs, one of them changed since: refused, and nothing removed at all.
+  writeAnEarlierRun(dir / "run");
+  writeFile(dir / "run/summary.json", "{\"edited\": true}\n");  // a new file under the old name
+  {
+    LogDirectory d;
+    EXPECT_FALSE(d.open(dir / "run", true, 0, &error));
+    EXPECT_NE(error.find("summary.json: has the name of an armd output"), std::string::npos) << error;
+  }
+  EXPECT_TRUE(exists(dir / "run/control.csv"));
+  EXPECT_TRUE(exists(dir / "run/learned_params.yaml"));
+  // A temporary or a reserve that armd did not leave is refused the same way.
+  ::unlink((dir / "run/summary.json").c_str());
+  writeFile(dir / "run/.armd-reserve-summary.1", "x");
+  {
+    LogDirectory d;
+    EXPECT_FALSE(d.open(dir / "run", true, 0, &error));
+    EXPECT_NE(error.find(".armd-reserve-summary.1: has the name of an armd output"), std::string::npos) << error;
+  }
+  ::unlink((dir / "run/.armd-reserve-summary.1").c_str());
+  LogDirectory d;
+  EXPECT_TRUE(d.open(dir / "run", true, 0, &error)) << error;
+}
+
+TEST(LogDirectory, PreviousKeepsOneGenerationOfLearnedParameters) {
+  TempDir dir;
+  writeAnEarlierRun(dir / "run", "first\n");
+  writeAnEarlierRun(dir / "run", "second\n");  // replaces the first run: its model moves aside
+  EXPECT_EQ(readFile(dir / "run/previous/learned_params.yaml"), "first\n");
+  EXPECT_EQ(readFile(dir / "run/learned_params.yaml"), "second\n");
+  writeAnEarlierRun(dir / "run", "third\n");
+  EXPECT_EQ(readFile(dir / "run/previous/learned_params.yaml"), "second\n");  // one generation
+  // A file under previous/ that armd did not put there is never overwritten.
+  writeFile(dir / "run/previous/learned_params.yaml", "the user's copy\n");
+  LogDirectory d;
+  std::string error;
+  EXPECT_FALSE(d.open(dir / "run", true, 0, &error));
+  EXPECT_NE(error.find("previous/learned_params.yaml: is not the generation an earlier armd run moved there"),
+            std::string::npos)
+      << error;
+  EXPECT_EQ(readFile(dir / "run/learned_params.yaml"), "third\n");
 }
 
 TEST(LogDirectory, NeverWritesThroughAPlantedSymlink) {
@@ -82,10 +157,16 @@ TEST(LogDirectory, NeverWritesThroughAPlantedSymlink) {
   writeFile(dir / "victim", "precious\n");
   ASSERT_EQ(::symlink((dir / "victim").c_str(), (dir / "run/control.csv").c_str()), 0);
   std::string error;
-  LogDirectory d;
-  ASSERT_TRUE(d.open(dir / "run", true, 0, &error)) << error;  // removes the link, not its target
+  {
+    LogDirectory d;
+    EXPECT_FALSE(d.open(dir / "run", true, 0, &error));  // a link armd did not make: refused
+    EXPECT_NE(error.find("control.csv: has the name of an armd output"), std::string::npos) << error;
+  }
   EXPECT_EQ(readFile(dir / "victim"), "precious\n");
-  // Planted again after the open: creating the file refuses it (O_EXCL | O_NOFOLLOW).
+  ::unlink((dir / "run/control.csv").c_str());
+  LogDirectory d;
+  ASSERT_TRUE(d.open(dir / "run", true, 0, &error)) << error;
+  // Planted after the open: creating the file refuses it (O_EXCL | O_NOFOLLOW).
   ASSERT_EQ(::symlink((dir / "victim").c_str(), (dir / "run/control.csv").c_str()), 0);
   EXPECT_LT(d.createFile("control.csv", &error), 0);
   EXPECT_NE(error.find("control.csv: cannot create: File exists"), std::string::npos) << error;
@@ -96,6 +177,45 @@ TEST(LogDirectory, NeverWritesThroughAPlantedSymlink) {
   struct stat st;
   ASSERT_EQ(::lstat((dir / "run/summary.json").c_str(), &st), 0);
   EXPECT_TRUE(S_ISREG(st.st_mode));
+}
+
+// Issue 18: the lock is the directory's flock; a planted .armd.lock (even a hard link to
+// another file) is never opened, truncated or written.
+TEST(LogDirectory, TheLockWritesNoFileAHardLinkedLockIsLeftAlone) {
+  TempDir dir;
+  ASSERT_EQ(::mkdir((dir / "run").c_str(), 0755), 0);
+  writeFile(dir / "victim", "precious\n");
+  ASSERT_EQ(::link((dir / "victim").c_str(), (dir / "run/.armd.lock").c_str()), 0);
+  LogDirectory d;
+  std::string error;
+  ASSERT_TRUE(d.open(dir / "run", false, 0, &error)) << error;
+  EXPECT_EQ(readFile(dir / "victim"), "precious\n");
+  const int fd = ::open((dir / "run").c_str(), O_RDONLY | O_DIRECTORY);
+  EXPECT_NE(::flock(fd, LOCK_EX | LOCK_NB), 0);  // held on the directory itself
+  ::close(fd);
+}
+
+// Issue 18: a log directory reached through a symlink that another user planted in a
+// sticky directory (/tmp) is refused; our own symlinks are fine.
+TEST(LogDirectory, ASymlinkOfAnotherUserInAStickyDirectoryIsRefused) {
+  TempDir dir;
+  ASSERT_EQ(::mkdir((dir / "sticky").c_str(), 01777), 0);
+  ASSERT_EQ(::chmod((dir / "sticky").c_str(), 01777), 0);
+  ASSERT_EQ(::mkdir((dir / "target").c_str(), 0700), 0);
+  ASSERT_EQ(::symlink((dir / "target").c_str(), (dir / "sticky/mine").c_str()), 0);
+  std::string error;
+  {
+    LogDirectory d;
+    EXPECT_TRUE(d.open(dir / "sticky/mine", false, 0, &error)) << error;  // owned by us
+  }
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root to plant a symlink owned by another user";
+  ASSERT_EQ(::symlink((dir / "target").c_str(), (dir / "sticky/planted").c_str()), 0);
+  ASSERT_EQ(::lchown((dir / "sticky/planted").c_str(), 65534, 65534), 0);
+  LogDirectory d;
+  EXPECT_FALSE(d.open(dir / "sticky/planted/run", false, 0, &error));
+  EXPECT_NE(error.find(dir / "sticky/planted: a symlink owned by uid 65534 in the sticky directory"), std::string::npos)
+      << error;
+  EXPECT_FALSE(exists(dir / "target/run"));
 }
 
 TEST(LogDirectory, ChecksFreeSpaceBeforeTheRun) {
@@ -144,18 +264,29 @@ TEST(CliOutputs, ASecondRunIntoTheSameDirectoryIsRefusedUnlessReplacing) {
   EXPECT_EQ(second.exit_code, 2) << second.output;
   EXPECT_NE(second.output.find("holds the outputs of an earlier run"), std::string::npos) << second.output;
   EXPECT_EQ(readFile(dir / "run/control.csv"), control);  // untouched
-  // A stale summary (as a SIGKILL leaves it, next to a cut CSV) never survives a replace.
-  writeFile(dir / "run/summary.json", "{\"stale\": true}\n");
+  // --replace removes what the first run wrote and moves its model into previous/, logging
+  // each; a file under an output's name that armd did not write is refused by name.
+  const std::string learned = readFile(dir / "run/learned_params.yaml");
   const auto third = runArmdBinary(kShortTraining + " --replace --log-dir " + dir / "run");
   EXPECT_EQ(third.exit_code, 0) << third.output;
-  EXPECT_EQ(readFile(dir / "run/summary.json").find("stale"), std::string::npos);
+  EXPECT_NE(third.output.find("--replace: removed control.csv in " + dir / "run"), std::string::npos) << third.output;
+  EXPECT_NE(third.output.find("--replace: moved learned_params.yaml to previous/learned_params.yaml"),
+            std::string::npos)
+      << third.output;
+  EXPECT_EQ(readFile(dir / "run/previous/learned_params.yaml"), learned);
   EXPECT_EQ(test::wholeRows(dir / "run/control.csv", 60), 3000);
+  writeFile(dir / "run/summary.json", "{\"the user's\": true}\n");
+  const auto fourth = runArmdBinary(kShortTraining + " --replace --log-dir " + dir / "run");
+  EXPECT_EQ(fourth.exit_code, 2) << fourth.output;
+  EXPECT_NE(fourth.output.find(dir / "run/summary.json: has the name of an armd output"), std::string::npos)
+      << fourth.output;
+  EXPECT_EQ(readFile(dir / "run/summary.json"), "{\"the user's\": true}\n");
 }
 
 TEST(CliOutputs, ALockedDirectoryIsRefusedBeforeMotion) {
   TempDir dir;
   ASSERT_EQ(::mkdir((dir / "run").c_str(), 0755), 0);
-  const int fd = ::open((dir / "run/.armd.lock").c_str(), O_RDWR | O_CREAT, 0644);
+  const int fd = ::open((dir / "run").c_str(), O_RDONLY | O_DIRECTORY);
   ASSERT_GE(fd, 0);
   ASSERT_EQ(::flock(fd, LOCK_EX), 0);  // as another run holds it
   const auto r = runArmdBinary(kShortTraining + " --log-dir " + dir / "run");

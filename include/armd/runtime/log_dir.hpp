@@ -1,22 +1,30 @@
-// A run's log directory (issue 11): owned by one run at a time, never mixed with an
-// earlier run's files, never followed through a planted symlink, and with disk space
-// reserved for what must survive a full disk (learned parameters, summary).
+// A run's log directory (issues 11, 18): owned by one run at a time, never mixed with an
+// earlier run's files, never followed through a planted symlink, with disk space reserved
+// for what must survive a full disk, and nothing removed that armd did not write.
 //
 // open():
+//  - refuses a path reached through a symlink that another user owns in a sticky
+//    directory (as the kernel's protected_symlinks would for a file);
 //  - creates the directory (and its parents, mode 0755);
-//  - takes an exclusive flock on <dir>/.armd.lock (released by the kernel when the process
-//    dies, so a SIGKILLed run never blocks the next one);
-//  - finds the outputs of an earlier run (kOutputNames, temporaries, reserves): refuses the
-//    directory unless `replace`, and then removes them before anything new is written, so a
-//    stale summary.json never sits beside new files;
+//  - takes an exclusive flock on the directory itself (released by the kernel when the
+//    process dies, so a SIGKILLed run never blocks the next one); no lock file is written;
+//  - finds the outputs of an earlier run (kOutputNames, temporaries, reserves). Without
+//    `replace` the directory is refused. With it, each file must match the manifest the
+//    earlier run left (kManifestName: name, inode, size, mtime; a file still growing when
+//    that run ended only by inode and a size at least as large): a file with an output's
+//    name that armd did not write, or that changed since, is refused by name. The earlier
+//    learned-parameter files move into previous/ (one generation); the rest is removed.
+//    Every file removed or moved is listed in replaced();
 //  - checks the free space (statvfs) against the expected log size plus the reserve;
 //  - reserves space for the final files by preallocating (posix_fallocate) their temporary
 //    files, which writeReserved() fills and renames into place.
 // Every file is opened relative to the directory descriptor with O_NOFOLLOW; new files with
-// O_EXCL. Non-real-time.
+// O_EXCL; the manifest is rewritten atomically after each file armd adds. Non-real-time;
+// the methods may be called from the logger thread and the main thread.
 #pragma once
 
 #include <cstdint>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -27,6 +35,8 @@ inline constexpr const char* kOutputNames[] = {"control.csv",         "params.cs
                                                "summary.json",        "effective_config.yaml",
                                                "learned_params.yaml", "learned_params_at_fault.yaml",
                                                "fault_ring.csv"};  // the flight recorder (issue 10)
+inline constexpr const char* kManifestName = ".armd-manifest";
+inline constexpr const char* kPreviousDir = "previous";  // the earlier learned parameters
 
 enum class ReserveSlot { kLearnedParams, kSummary };
 
@@ -41,28 +51,51 @@ class LogDirectory {
   bool open(const std::string& path, bool replace, std::uint64_t expected_log_bytes, std::string* error);
 
   // A new file in the directory for writing (O_CREAT | O_EXCL | O_NOFOLLOW); -1 and error.
-  int createFile(const std::string& name, std::string* error) const;
+  // Recorded in the manifest as growing.
+  int createFile(const std::string& name, std::string* error);
 
   // Writes `name` atomically (temporary with O_EXCL in the directory, fsync, rename).
-  bool writeAtomic(const std::string& name, const std::string& content, std::string* error) const;
+  bool writeAtomic(const std::string& name, const std::string& content, std::string* error);
   // The same into the space reserved at open() for `slot` (once per slot); falls back to
   // writeAtomic when the slot was used already.
   bool writeReserved(ReserveSlot slot, const std::string& name, const std::string& content, std::string* error);
+
+  // What open() removed or moved ("removed control.csv", "moved learned_params.yaml to
+  // previous/learned_params.yaml"), for the log.
+  const std::vector<std::string>& replaced() const { return replaced_; }
 
   const std::string& path() const { return path_; }
   int fd() const { return dir_fd_; }
   std::uint64_t freeBytes() const;  // available to this user, now
   static std::uint64_t reserveBytes(ReserveSlot slot);
 
+  // A manifest entry: what armd wrote, as it left it.
+  struct Entry {
+    std::string name;        // relative to the directory (previous/... for moved files)
+    std::uint64_t inode = 0;
+    std::uint64_t size = 0;
+    std::int64_t mtime_ns = 0;
+    bool growing = false;    // may have grown since (a CSV or a reserve of a killed run)
+  };
+
  private:
   struct Reserve {
     std::string temp_name;
     int fd = -1;
   };
+  // Under mutex_: records `name` as it is now (growing or final), or forgets it.
+  void noteLocked(const std::string& name, bool growing);
+  void forgetLocked(const std::string& name);
+  bool writeManifestLocked(std::string* error);
+  bool writeAtomicLocked(const std::string& name, const std::string& content, std::string* error);
+
   std::string path_;
   int dir_fd_ = -1;
-  int lock_fd_ = -1;
   Reserve reserves_[2];
+  std::vector<Entry> manifest_;
+  bool owns_manifest_ = false;  // open() got past the earlier run's files: the manifest is ours
+  std::vector<std::string> replaced_;
+  std::mutex mutex_;
 };
 
 }  // namespace armd
