@@ -3,9 +3,11 @@
 #include "armd/app.hpp"
 
 #include <spdlog/spdlog.h>
+#include <stdlib.h>
 #include <sys/stat.h>
 #include <yaml-cpp/yaml.h>
 
+#include <climits>
 #include <cerrno>
 #include <cstring>
 #include <memory>
@@ -39,6 +41,49 @@ struct RunContext {
   bool replace_outputs = false;
 };
 
+// The same file, by path (made absolute, the parent resolved) or by inode where both exist.
+bool sameFile(const std::string& a, const std::string& b) {
+  struct stat sa, sb;
+  if (::stat(a.c_str(), &sa) == 0 && ::stat(b.c_str(), &sb) == 0) return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+  const auto normal = [](const std::string& p) {
+    const std::string::size_type slash = p.rfind('/');
+    const std::string parent = slash == std::string::npos ? "." : slash == 0 ? "/" : p.substr(0, slash);
+    char resolved[PATH_MAX];
+    const std::string base = slash == std::string::npos ? p : p.substr(slash + 1);
+    return ::realpath(parent.c_str(), resolved) ? std::string(resolved) + "/" + base : p;
+  };
+  return normal(a) == normal(b);
+}
+
+// params.save may not name any of the run's inputs or outputs (issue 18): the extra copy of
+// the learned parameters would overwrite a log, a config or the model it starts from.
+void checkParamsSave(const RunContext& ctx) {
+  const Config& cfg = ctx.loaded.config;
+  const std::string& save = cfg.params.save;
+  if (save.empty()) return;
+  std::vector<std::pair<std::string, std::string>> taken;  // path, what it is
+  for (const std::string& f : cfg.source_files) taken.emplace_back(f, "configuration file");
+  if (!cfg.params.load.empty()) taken.emplace_back(cfg.params.load, "params.load (the model this run starts from)");
+  const YAML::Node& eff = ctx.loaded.source.effective;
+  if (eff["sim"] && eff["sim"]["external_force"] && eff["sim"]["external_force"]["csv"]) {
+    const std::string csv = eff["sim"]["external_force"]["csv"].as<std::string>();
+    if (!csv.empty()) taken.emplace_back(csv, "force CSV (sim.external_force.csv)");
+  }
+  if (eff["mujoco"] && eff["mujoco"]["model"]) taken.emplace_back(eff["mujoco"]["model"].as<std::string>(), "MJCF model");
+  for (const char* out : kOutputNames) taken.emplace_back(ctx.log_dir + "/" + out, "output of this run");
+  taken.emplace_back(ctx.log_dir + "/" + kManifestName, "log directory's manifest");
+  taken.emplace_back(ctx.log_dir + "/" + kPreviousDir + "/learned_params.yaml", "earlier model kept by --replace");
+  taken.emplace_back(ctx.log_dir, "log directory");
+  for (const auto& [path, what] : taken) {
+    if (sameFile(save, path)) {
+      const bool by_set = ctx.loaded.source.overridden.count("params.save") > 0;
+      throw ConfigError((by_set ? std::string("--set") : ctx.loaded.source.fileOf("params.save")) + " params.save: '" +
+                        save + "' is the run's " + what +
+                        (path == save ? "" : " '" + path + "'") + "; choose another file");
+    }
+  }
+}
+
 // Everything that can be rejected before anything is written or moved. Throws ConfigError.
 void prepare(const CliOptions& options, RunContext* ctx) {
   if (options.config_paths.empty()) throw ConfigError("no configuration given: use --config FILE");
@@ -50,6 +95,9 @@ void prepare(const CliOptions& options, RunContext* ctx) {
     AdaptiveController probe;
     if (!probe.configure(cfg.controller)) throw ConfigError(cfg.source_file + ": controller settings rejected");
     applyLearnedParams(ctx->learned, cfg.params.load, &probe);
+    // The same drive-limit check as controller.initial_a_hat (issue 18).
+    const std::string beyond = modelBeyondTheDrives(cfg.arm, probe.aHat());
+    if (!beyond.empty()) throw ConfigError(cfg.params.load + ": a_hat: " + beyond);
     ctx->has_learned = true;
   }
   ctx->plan = analyzePlan(cfg);
@@ -57,6 +105,7 @@ void prepare(const CliOptions& options, RunContext* ctx) {
   ctx->log_dir = options.log_dir.empty() ? cfg.run.log_dir : options.log_dir;
   ctx->replace_outputs = options.replace_outputs;
   ctx->loaded.source.effective["run"]["log_dir"] = ctx->log_dir;
+  checkParamsSave(*ctx);
 }
 
 // What the CSV files of this run will take on disk, for the free-space check before motion:

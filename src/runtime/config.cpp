@@ -1,6 +1,8 @@
 #include "armd/runtime/config.hpp"
 
+#include <linux/magic.h>
 #include <sys/stat.h>
+#include <sys/statfs.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -383,6 +385,12 @@ void readParams(const YamlSection& s, ParamsSettings* p) {
       s.fail("save", "directory '" + parent + "' does not exist");
     }
     if (::access(parent.c_str(), W_OK | X_OK) != 0) s.fail("save", "directory '" + parent + "' is not writable");
+    struct statfs fs;
+    if (::statfs(parent.c_str(), &fs) == 0 &&
+        (fs.f_type == PROC_SUPER_MAGIC || fs.f_type == SYSFS_MAGIC || fs.f_type == DEVPTS_SUPER_MAGIC ||
+         fs.f_type == DEBUGFS_MAGIC || fs.f_type == CGROUP2_SUPER_MAGIC)) {
+      s.fail("save", "'" + parent + "' is a kernel file system (/proc, /sys), not a place for a file");
+    }
     if (::lstat(p->save.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
       s.fail("save", "'" + p->save + "' exists and is not a regular file");
     }
@@ -392,6 +400,21 @@ void readParams(const YamlSection& s, ParamsSettings* p) {
 }
 
 }  // namespace
+
+std::string modelBeyondTheDrives(const ArmSettings& arm, const Vec9& a_hat) {
+  // The starting model must not ask for more than the drives give at any pose: its gravity
+  // torque is at most |a8| + |a9| on joint 1 and |a9| on joint 2.
+  const double gravity_nm[kJoints] = {std::abs(a_hat[7]) + std::abs(a_hat[8]), std::abs(a_hat[8])};
+  for (int j = 0; j < kJoints; ++j) {
+    const DriveConstants& d = arm.drive[j];
+    const double max_torque_nm = d.output_limit_v * d.km_nm_per_a * d.gear * d.command_a_per_v;
+    if (gravity_nm[j] > max_torque_nm) {
+      return "joint " + std::to_string(j + 1) + ": its gravity terms ask for up to " + std::to_string(gravity_nm[j]) +
+             " N m, beyond the " + std::to_string(max_torque_nm) + " N m the drive gives at arm.output_limit_v";
+    }
+  }
+  return "";
+}
 
 std::string dofName(DofMode mode) {
   switch (mode) {
@@ -467,19 +490,8 @@ void loadConfig(const std::vector<std::string>& paths, const std::vector<std::st
   readState(top.section("state_estimation"), &cfg.state);
   const YamlSection controller = top.section("controller");
   readController(controller, cfg.run.rate_hz, &cfg.controller, &cfg.initial_a_hat, &cfg.dither_on_hardware);
-  // The starting model must not ask for more than the drives give at any pose: its gravity
-  // torque is at most |a8| + |a9| on joint 1 and |a9| on joint 2.
-  const double start_gravity_nm[kJoints] = {std::abs(cfg.initial_a_hat[7]) + std::abs(cfg.initial_a_hat[8]),
-                                            std::abs(cfg.initial_a_hat[8])};
-  for (int j = 0; j < kJoints; ++j) {
-    const DriveConstants& d = cfg.arm.drive[j];
-    const double max_torque_nm = d.output_limit_v * d.km_nm_per_a * d.gear * d.command_a_per_v;
-    if (start_gravity_nm[j] > max_torque_nm) {
-      controller.fail("initial_a_hat", "joint " + std::to_string(j + 1) + ": its gravity terms ask for up to " +
-                                           std::to_string(start_gravity_nm[j]) + " N m, beyond the " +
-                                           std::to_string(max_torque_nm) + " N m the drive gives at arm.output_limit_v");
-    }
-  }
+  const std::string beyond = modelBeyondTheDrives(cfg.arm, cfg.initial_a_hat);
+  if (!beyond.empty()) controller.fail("initial_a_hat", beyond);
   cfg.controller.dof = cfg.run.dof;
   readTrajectory(top.section("trajectory"), &cfg);
   readExcitation(top.section("excitation"), &cfg.excitation);

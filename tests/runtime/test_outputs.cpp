@@ -283,6 +283,56 @@ TEST(CliOutputs, ASecondRunIntoTheSameDirectoryIsRefusedUnlessReplacing) {
   EXPECT_EQ(readFile(dir / "run/summary.json"), "{\"the user's\": true}\n");
 }
 
+// Issue 18: params.save may not name any of the run's inputs or outputs; refused at --check
+// and at the run with exit 2, nothing written (before: a 989 kB control.csv became 1.6 kB,
+// the config file was overwritten, both with exit 0).
+TEST(CliOutputs, ParamsSaveMayNotNameAnInputOrAnOutput) {
+  TempDir dir;
+  ASSERT_EQ(runArmdBinary(kShortTraining + " --log-dir " + dir / "first").exit_code, 0);
+  test::writeFile(dir / "mine.yaml", readFile(test::sourcePath("config/sim_train.yaml")));
+  const std::string load = dir / "first/learned_params.yaml";
+  const std::string model = readFile(load);
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--config " + dir / "mine.yaml --set run.max_duration_s=30 --set params.save=" + dir / "run/control.csv",
+       "is the run's output of this run; choose another file"},
+      {"--config " + dir / "mine.yaml --set run.max_duration_s=30 --set params.save=" + dir / "mine.yaml",
+       "is the run's configuration file"},
+      {kShortTraining + " --set params.load=" + load + " --set params.save=" + load,
+       "is the run's params.load (the model this run starts from)"},
+      {kShortTraining + " --set params.save=" + dir / "run/../run/summary.json", "is the run's output of this run"},
+  };
+  ASSERT_EQ(::mkdir((dir / "run").c_str(), 0755), 0);
+  for (const auto& [args, message] : cases) {
+    for (const char* mode : {" --check", ""}) {
+      const auto r = runArmdBinary(args + mode + " --log-dir " + dir / "run");
+      EXPECT_EQ(r.exit_code, 2) << args << mode << "\n" << r.output;
+      EXPECT_NE(r.output.find("params.save: '"), std::string::npos) << r.output;
+      EXPECT_NE(r.output.find(message), std::string::npos) << r.output;
+    }
+  }
+  EXPECT_EQ(filesIn(dir / "run"), std::vector<std::string>{});
+  EXPECT_EQ(readFile(load), model);
+  EXPECT_EQ(readFile(dir / "mine.yaml"), readFile(test::sourcePath("config/sim_train.yaml")));
+  // A kernel file system is no place for it either (before: exit 5 at the end of the run).
+  const auto proc = runArmdBinary(kShortTraining + " --set params.save=/proc/armd_params.yaml --check");
+  EXPECT_EQ(proc.exit_code, 2) << proc.output;
+  EXPECT_NE(proc.output.find("is a kernel file system"), std::string::npos) << proc.output;
+}
+
+// Issue 18: --replace never destroys the model the run loads: it moves into previous/ and
+// the run starts from it even when the run then stops at a fault.
+TEST(CliOutputs, ReplaceKeepsTheModelTheRunLoads) {
+  TempDir dir;
+  ASSERT_EQ(runArmdBinary(kShortTraining + " --log-dir " + dir / "run").exit_code, 0);
+  const std::string model = readFile(dir / "run/learned_params.yaml");
+  const auto r = runArmdBinary(kShortTraining + " --replace --set params.load=" + dir / "run/learned_params.yaml" +
+                               " --set 'sim.faults=[{type: encoder_stuck, time_s: 1, joint: 1}]'"
+                               " --log-dir " + dir / "run");
+  EXPECT_EQ(r.exit_code, 4) << r.output;
+  EXPECT_EQ(readFile(dir / "run/previous/learned_params.yaml"), model);
+  EXPECT_TRUE(exists(dir / "run/learned_params_at_fault.yaml"));
+}
+
 TEST(CliOutputs, ALockedDirectoryIsRefusedBeforeMotion) {
   TempDir dir;
   ASSERT_EQ(::mkdir((dir / "run").c_str(), 0755), 0);

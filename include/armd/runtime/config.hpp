@@ -164,6 +164,10 @@ YamlSection jr3Section(LoadedConfig& loaded);     // "hal.jr3"
 // The deadline policy's limits from the realtime section (both clocks use them).
 DeadlineLimits deadlineLimits(const RealtimeSettings& realtime);
 
+// "" or why a model with these parameters asks more of a drive than it gives (its gravity
+// torque at the worst pose beyond arm.output_limit_v): for initial_a_hat and learned files.
+std::string modelBeyondTheDrives(const ArmSettings& arm, const Vec9& a_hat);
+
 std::string dofName(DofMode mode);
 std::string referenceName(ForceReference reference);
 std::string estimatorName(EstimatorKind kind);
