@@ -119,10 +119,12 @@ std::vector<ForceSample> parseForceCsv(const std::string& text, const std::strin
     for (;;) {
       const std::size_t comma = line.find(',', cell_start);
       const std::string cell = line.substr(cell_start, comma == std::string::npos ? std::string::npos : comma - cell_start);
+      // Plain decimal only (issue 18: strtod also takes 0x10, inf, nan).
+      std::size_t first = cell.find_first_not_of(" \t"), last = cell.find_last_not_of(" \t");
+      const std::string number = first == std::string::npos ? "" : cell.substr(first, last - first + 1);
       char* cell_end = nullptr;
-      const double x = std::strtod(cell.c_str(), &cell_end);
-      while (cell_end && (*cell_end == ' ' || *cell_end == '\t')) ++cell_end;
-      if (cell.empty() || cell_end == cell.c_str() || *cell_end != '\0' || !std::isfinite(x) || count >= 4) {
+      const double x = isDecimalNumber(number) ? std::strtod(number.c_str(), &cell_end) : 0.0;
+      if (number.empty() || !isDecimalNumber(number) || *cell_end != '\0' || !std::isfinite(x) || count >= 4) {
         // (also catches a fifth column and a trailing comma)
         throw ConfigError(at + "expected 4 finite numbers t,fx,fy,fz, got '" + printableText(line) + "'");
       }

@@ -103,6 +103,19 @@ void prepare(const CliOptions& options, RunContext* ctx) {
   ctx->plan = analyzePlan(cfg);
   if (!ctx->plan.errors.empty()) throw ConfigError(cfg.source_file + ": trajectory: " + ctx->plan.errors.front());
   ctx->log_dir = options.log_dir.empty() ? cfg.run.log_dir : options.log_dir;
+  const std::string unsafe = unsafeTextReason(ctx->log_dir);
+  if (!unsafe.empty()) {
+    throw ConfigError("--log-dir: " + unsafe + " in '" + printableText(ctx->log_dir) + "'; only printable text is accepted");
+  }
+  // The virtual clock has nobody to stop a phase that runs until stopped: it would write
+  // logs as fast as the CPU allows (1.3 GB in 120 s). run.max_duration_s bounds it.
+  const int last = cfg.plan.count - 1;
+  if (!cfg.realtime_clock && last >= 0 && cfg.plan.phases[last].duration_s == kUntilStopped &&
+      !(cfg.run.max_duration_s > 0.0)) {
+    throw ConfigError(ctx->loaded.source.fileOf("trajectory.phases") + ": trajectory.phases." + std::to_string(last) +
+                      " (" + cfg.phase_names[last] + "): runs until stopped, which never comes on the virtual clock; "
+                      "set run.max_duration_s (or use a real-time clock)");
+  }
   ctx->replace_outputs = options.replace_outputs;
   ctx->loaded.source.effective["run"]["log_dir"] = ctx->log_dir;
   checkParamsSave(*ctx);

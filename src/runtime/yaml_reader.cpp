@@ -63,8 +63,6 @@ bool YamlSection::has(const std::string& key) const {
   return n && !n.IsNull();
 }
 
-namespace {
-
 // A plain decimal number: [+-]digits[.digits][(e|E)[+-]digits]. Refuses what strtod would
 // also take and a configuration should not contain: hex, "inf", "nan", "1_000".
 bool isDecimalNumber(const std::string& t) {
@@ -89,7 +87,23 @@ bool isDecimalNumber(const std::string& t) {
   return i == t.size();
 }
 
-}  // namespace
+std::string unsafeTextReason(const std::string& text) {
+  const auto* c = reinterpret_cast<const unsigned char*>(text.data());
+  const std::size_t n = text.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (c[i] < 0x20 || c[i] == 0x7f) return "control character";
+    if (c[i] == 0xc2 && i + 1 < n && c[i + 1] >= 0x80 && c[i + 1] <= 0x9f) return "C1 control character";
+    if (c[i] == 0xd8 && i + 1 < n && c[i + 1] == 0x9c) return "bidirectional control character";  // U+061C
+    if (c[i] == 0xe2 && i + 2 < n) {
+      const unsigned b = c[i + 1], d = c[i + 2];
+      // U+200E/F, U+202A..U+202E, U+2066..U+2069: marks, embeddings, overrides, isolates.
+      if ((b == 0x80 && (d == 0x8e || d == 0x8f || (d >= 0xaa && d <= 0xae))) || (b == 0x81 && d >= 0xa6 && d <= 0xa9)) {
+        return "bidirectional control character";
+      }
+    }
+  }
+  return "";
+}
 
 std::string printableText(const std::string& text) {
   std::string out;
@@ -185,9 +199,10 @@ std::string YamlSection::text(const std::string& key, const std::string& fallbac
   if (n && !n.IsNull()) {
     if (!n.IsScalar()) fail(key, "expected a string");
     v = n.Scalar();
-    // A newline, ESC or NUL in a name would forge log lines or cut file names.
-    for (unsigned char c : v)
-      if (c < 0x20 || c == 0x7f) fail(key, "control character in '" + printableText(v) + "'; only printable text is accepted");
+    // A newline, ESC, NUL, a C1 or a bidirectional control in a name would forge log lines,
+    // reorder what a terminal shows or cut file names.
+    const std::string unsafe = unsafeTextReason(v);
+    if (!unsafe.empty()) fail(key, unsafe + " in '" + printableText(v) + "'; only printable text is accepted");
   }
   effective_[key] = v;
   return v;

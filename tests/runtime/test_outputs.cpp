@@ -333,6 +333,39 @@ TEST(CliOutputs, ReplaceKeepsTheModelTheRunLoads) {
   EXPECT_TRUE(exists(dir / "run/learned_params_at_fault.yaml"));
 }
 
+// Issue 18: what used to fail late (or run away) is found by --check, exit 2, nothing written.
+TEST(CliOutputs, LateFailuresAreFoundByCheck) {
+  TempDir dir;
+  const std::string rig = "--config config/estimate.yaml --config config/plants/rig_like.yaml --set 'params.load=\"\"'";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      // A hold until stopped on the virtual clock (before: 1.3 GB of logs in 120 s).
+      {rig, "trajectory.phases.1 (estimate): runs until stopped, which never comes on the virtual clock; set "
+            "run.max_duration_s"},
+      // Names that would forge log lines: a newline, a C1 control, a bidirectional override.
+      {kShortTraining + " --set 'run.name=\"a\\u0085b\"'", "run.name: C1 control character"},
+      {kShortTraining + " --set 'run.name=\"safe\\u202Eexe.txt\"'", "run.name: bidirectional control character"},
+      {kShortTraining + " --log-dir '" + dir / "x\u2066y" + "'", "--log-dir: bidirectional control character"},
+  };
+  for (const auto& [args, message] : cases) {
+    for (const char* mode : {" --check", ""}) {
+      const auto r = runArmdBinary(args + mode + (args.find("--log-dir") == std::string::npos ? " --log-dir " + dir / "run" : ""));
+      EXPECT_EQ(r.exit_code, 2) << args << mode << "\n" << r.output;
+      EXPECT_NE(r.output.find(message), std::string::npos) << r.output;
+    }
+  }
+  EXPECT_FALSE(exists(dir / "run"));
+  // Bounded by an experiment, the same hold runs.
+  EXPECT_EQ(runArmdBinary(rig + " --set run.max_duration_s=10 --check").exit_code, 0);
+  // A force CSV cell in hex (strtod took 0x10 as 16 N).
+  writeFile(dir / "hex.csv", "t,fx,fy,fz\n0,0,0,0\n1,0x10,0,0\n");
+  const auto hex = runArmdBinary("--config config/sim_estimate_stationary.yaml --set sim.external_force.csv=" +
+                                 dir / "hex.csv" + " --check");
+  EXPECT_EQ(hex.exit_code, 2) << hex.output;
+  EXPECT_NE(hex.output.find(dir / "hex.csv:3: expected 4 finite numbers t,fx,fy,fz, got '1,0x10,0,0'"),
+            std::string::npos)
+      << hex.output;
+}
+
 TEST(CliOutputs, ALockedDirectoryIsRefusedBeforeMotion) {
   TempDir dir;
   ASSERT_EQ(::mkdir((dir / "run").c_str(), 0755), 0);

@@ -104,6 +104,14 @@ void mergeOverlay(YAML::Node base, const YAML::Node& overlay, int file_index, Co
 // text with control characters shown as \xNN, for messages that quote input.
 std::string printableText(const std::string& text);
 
+// "" or what makes text unfit for a log line or a path: a control character (C0, DEL),
+// a C1 control (U+0080..U+009F) or a bidirectional control (U+061C, U+200E/F,
+// U+202A..U+202E, U+2066..U+2069).
+std::string unsafeTextReason(const std::string& text);
+
+// A plain decimal number, [+-]digits[.digits][(e|E)[+-]digits]: no hex, inf, nan or "1_000".
+bool isDecimalNumber(const std::string& text);
+
 // Applies one "dotted.key=value" override; value is parsed as YAML (so "[1, 2]" works).
 // List elements are addressed by index: trajectory.phases.1.duration_s=300.
 void applyOverride(YAML::Node root, const std::string& assignment, ConfigSource& source);
