@@ -53,9 +53,11 @@ controller:                         # the same block in estimate.yaml, estimate_
   # Coulomb step's size (hinge_fraction 1: about 7 / 4.3 N m) at 200 Hz, ~1 um of tool-point
   # motion. A joint held still sticks, and a push then reaches the motor current only as the
   # arm creeps against the position loop (a 19 / 22 ms lag); the dither keeps it sliding.
-  # Never in training, in tracking or in an operator hold; the dither plus the control torque
-  # is capped below the drive limit. On hal.backend comedi it must be allowed explicitly.
-  dither: {hinge_fraction: 1.0, frequency_hz: 200, allow_on_hardware: true}
+  # Never in training, in tracking or in an operator hold; only the dither gives way to keep
+  # the sum below 90 % of the drive limit. On hal.backend comedi a run with an estimator is
+  # refused until the operator allows it, once the arm has been watched (docs/rig.md 1b):
+  #   --set controller.dither.allow_on_hardware=true
+  dither: {hinge_fraction: 1.0, frequency_hz: 200, allow_on_hardware: false}
 
 trajectory:
   phases:
@@ -119,9 +121,10 @@ compliance:
   ramp_s: 1.0
   soft_limit_margin_rad: 0.1
   # The shared estimator block holds the estimate through velocity reversals of the
-  # nominal; in this hold (dq_d = 0) it never engages, but on hardware it is allowed
-  # explicitly (issue 17): a held estimate would hide a real force for up to max_s.
-  allow_estimator_reversal_hold: true
+  # nominal; in this hold (dq_d = 0) it never engages, but on hardware the operator allows it
+  # explicitly (issue 17: a held estimate would hide a real force for up to max_s):
+  #   --set compliance.allow_estimator_reversal_hold=true
+  allow_estimator_reversal_hold: false
 
 fts:                                # the JR3, processed as SPEC 7 (validation and compliance)
   enabled: true

@@ -101,7 +101,9 @@ void prepare(const CliOptions& options, RunContext* ctx) {
     ctx->has_learned = true;
   }
   ctx->plan = analyzePlan(cfg);
-  if (!ctx->plan.errors.empty()) throw ConfigError(cfg.source_file + ": trajectory: " + ctx->plan.errors.front());
+  if (!ctx->plan.errors.empty()) {
+    throw ConfigError(ctx->loaded.source.fileOf("trajectory.phases") + ": trajectory: " + ctx->plan.errors.front());
+  }
   ctx->log_dir = options.log_dir.empty() ? cfg.run.log_dir : options.log_dir;
   const std::string unsafe = unsafeTextReason(ctx->log_dir);
   if (!unsafe.empty()) {

@@ -171,7 +171,7 @@ std::unique_ptr<Backend> readBackend(LoadedConfig* loaded) {
     cfg.realtime_clock = plant.settings.sensors.realtime_clock;
     return std::make_unique<MujocoArm>(plant, cfg.controller);
 #else
-    throw ConfigError(cfg.source_file + ": hal.backend: this armd was built without the mujoco backend "
+    throw ConfigError(loaded->source.fileOf("hal.backend") + ": hal.backend: this armd was built without the mujoco backend "
                       "(libmujoco-dev not found, or -DARMD_WITH_MUJOCO=OFF)");
 #endif
   }
@@ -190,7 +190,7 @@ std::unique_ptr<Backend> readBackend(LoadedConfig* loaded) {
   cfg.realtime_clock = true;  // the rig always runs on the real-time thread
   return rig;
 #else
-  throw ConfigError(cfg.source_file + ": hal.backend: this armd was built without the comedi backend "
+  throw ConfigError(loaded->source.fileOf("hal.backend") + ": hal.backend: this armd was built without the comedi backend "
                     "(-DARMD_WITH_COMEDI=OFF)");
 #endif
 }

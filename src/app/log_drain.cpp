@@ -161,7 +161,20 @@ void LogDrain::saveSnapshot(const ParamsRecord& r) {
     spdlog::error("save-params failed: {}", error);
     ++failed_saves_;
   }
+  {
+    std::lock_guard<std::mutex> lock(save_mutex_);
+    last_save_.number = saves_done_.load() + 1;
+    last_save_.ok = ok;
+    last_save_.t_s = r.t_s;
+    last_save_.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    last_save_.error = ok ? "" : error;
+  }
   ++saves_done_;
+}
+
+LogDrain::SaveResult LogDrain::lastSave() const {
+  std::lock_guard<std::mutex> lock(save_mutex_);
+  return last_save_;
 }
 
 }  // namespace armd

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <atomic>
+#include <mutex>
 #include <cstdint>
 #include <string>
 #include <thread>
@@ -61,6 +62,17 @@ class LogDrain {
   std::uint64_t paramsRows() const { return params_csv_.rows(); }
   int savedSnapshots() const { return saved_.load(); }
 
+  // The result of the last save-params (issue 18: the reply and status say what happened).
+  struct SaveResult {
+    int number = 0;        // how many requests have been answered (0: none yet)
+    bool ok = false;
+    double t_s = 0.0;      // the run time of the snapshot
+    double wall_s = 0.0;   // CLOCK_MONOTONIC when it was written or failed
+    std::string error;
+  };
+  SaveResult lastSave() const;
+  int saveRequests() const { return save_requests_.load(); }
+
   // save-params (issue 11): one at a time. tryRequestSave() is false while an earlier
   // request is still on its way to the disk (the operator gets "busy"); a request whose
   // record the params queue dropped is given up after the drop is seen.
@@ -96,6 +108,8 @@ class LogDrain {
   std::atomic<int> failed_saves_{0};
   std::atomic<int> save_requests_{0}, saves_done_{0};
   std::uint64_t params_dropped_at_request_ = 0;
+  mutable std::mutex save_mutex_;  // last_save_: written by the logger, read by the supervisor
+  SaveResult last_save_;
   bool control_failure_reported_ = false, params_failure_reported_ = false;
 };
 

@@ -11,7 +11,7 @@ namespace armd {
 
 namespace {
 
-std::string statusReply(const StatusRecord& s) {
+std::string statusReply(const StatusRecord& s, const SaveReport* save) {
   nlohmann::ordered_json j;
   j["t_s"] = s.t_s;
   j["phase"] = s.phase;
@@ -25,6 +25,11 @@ std::string statusReply(const StatusRecord& s) {
   j["cycles"] = s.cycles;
   j["deadline_misses"] = s.deadline_misses;
   j["overruns"] = s.overruns;
+  if (save != nullptr && save->any) {
+    j["last_save"] = {{"ok", save->ok}, {"t_s", save->t_s}, {"age_s", save->age_s}, {"error", save->error}};
+  } else {
+    j["last_save"] = nullptr;
+  }
   return "ok status " + j.dump();
 }
 
@@ -32,13 +37,13 @@ std::string statusReply(const StatusRecord& s) {
 
 std::string handleOperatorCommand(const std::string& line, const Config& cfg, const ControlCycle& cycle,
                                   SpscQueue<OperatorCommand>& commands, const StatusRecord& status,
-                                  bool have_status) {
+                                  bool have_status, const SaveReport* last_save) {
   static const char* kHelp = "commands: status hold retrain estimate save-params stop";
   if (line.empty() || line.size() > 64 ||
       std::any_of(line.begin(), line.end(), [](char c) { return !std::isprint(static_cast<unsigned char>(c)); })) {
     return std::string("error: malformed request; ") + kHelp;
   }
-  if (line == "status") return have_status ? statusReply(status) : "ok status {\"t_s\":null}";
+  if (line == "status") return have_status ? statusReply(status, last_save) : "ok status {\"t_s\":null}";
   OperatorCommand c = OperatorCommand::kNone;
   if (line == "hold") c = OperatorCommand::kHold;
   else if (line == "retrain") c = OperatorCommand::kRetrain;

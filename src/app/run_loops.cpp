@@ -17,6 +17,40 @@
 
 namespace armd {
 
+namespace {
+
+double steadyS() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+SaveReport saveReport(const LogDrain& logs) {
+  const LogDrain::SaveResult r = logs.lastSave();
+  SaveReport out;
+  out.any = r.number > 0;
+  out.ok = r.ok;
+  out.t_s = r.t_s;
+  out.age_s = r.number > 0 ? steadyS() - r.wall_s : 0.0;
+  out.error = r.error;
+  return out;
+}
+
+// save-params replies with what happened (issue 18): it waits, bounded, for the logger to
+// have written (or failed to write) request number `request`.
+std::string awaitSave(const LogDrain& logs, int request) {
+  const double give_up = steadyS() + 3.0;
+  while (steadyS() < give_up) {
+    const LogDrain::SaveResult r = logs.lastSave();
+    if (r.number >= request) {
+      char t[32];
+      std::snprintf(t, sizeof t, "%.3f", r.t_s);
+      return r.ok ? "ok save-params: learned parameters at t = " + std::string(t) + " s written"
+                  : "error: save-params failed: " + r.error;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return "error: save-params not confirmed within 3 s (the logger is behind); see status last_save";
+}
+
+}  // namespace
+
 double monotonicS() {
   timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -134,8 +168,10 @@ RunOutcome RealtimeRun::run(const std::string& log_dir) {
         // to the disk is answered busy, never "ok" without being written (issue 11).
         const bool save = line == "save-params";
         if (save && !logs_.tryRequestSave()) return std::string("error: busy, the previous save-params is not written yet; try again");
-        std::string reply = handleOperatorCommand(line, cfg_, cycle_, commands_, latest, have_status);
+        const SaveReport report = saveReport(logs_);
+        std::string reply = handleOperatorCommand(line, cfg_, cycle_, commands_, latest, have_status, &report);
         if (save && reply.rfind("ok", 0) != 0) logs_.cancelSaveRequest();
+        if (save && reply.rfind("ok", 0) == 0) reply = awaitSave(logs_, logs_.saveRequests());
         return reply;
       });
     } else {

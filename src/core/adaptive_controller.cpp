@@ -13,6 +13,17 @@ double deadzone(double s, double phi) noexcept {
   return s - phi * sat;
 }
 
+Vec2 addDitherWithinCap(const Vec2& control_nm, const Vec2& dither_nm, const Vec2& cap_nm, bool* capped) noexcept {
+  Vec2 total;
+  *capped = false;
+  for (int i = 0; i < kJoints; ++i) {
+    const double wanted = control_nm[i] + dither_nm[i];
+    total[i] = std::abs(control_nm[i]) >= cap_nm[i] ? control_nm[i] : std::clamp(wanted, -cap_nm[i], cap_nm[i]);
+    *capped = *capped || total[i] != wanted;
+  }
+  return total;
+}
+
 Vec2 AdaptiveController::ditherTorque(double t_s) const noexcept {
   const DitherSettings& d = settings_.dither;
   Vec2 amplitude = d.amplitude_nm;

@@ -66,6 +66,7 @@ void ResidualEstimator::reset(const Vec2& residual0) noexcept {
   unheld_ = residual0;
   hold_cycles_[0] = hold_cycles_[1] = 0;
   released_[0] = released_[1] = false;
+  holding_[0] = holding_[1] = false;
   started_ = true;
 }
 

@@ -541,6 +541,15 @@ void loadConfig(const std::vector<std::string>& paths, const std::vector<std::st
       safety.number("saturation_window_s", cfg.safety.saturation_window_s, Range{0.0, 10.0, true});
   cfg.safety.max_saturated_fraction =
       safety.number("max_saturated_fraction", cfg.safety.max_saturated_fraction, Range{0.0, 1.0, true});
+  const double window_cycles = std::round(cfg.safety.saturation_window_s * cfg.run.rate_hz);
+  if (std::ceil(cfg.safety.max_saturated_fraction * window_cycles) < 2.0) {
+    safety.fail("saturation_window_s", "with max_saturated_fraction that is fewer than 2 cycles at run.rate_hz: "
+                                       "every saturated cycle would stop the arm");
+  }
+  if (cfg.safety.max_saturated_s > cfg.safety.saturation_window_s * cfg.safety.max_saturated_fraction) {
+    safety.fail("max_saturated_s", "longer than saturation_window_s x max_saturated_fraction: the window rule would "
+                                   "always stop a run of saturation first (raise the window or lower this)");
+  }
   if (cfg.safety.saturation_window_s * cfg.run.rate_hz > static_cast<double>(kMaxSaturationWindowCycles)) {
     safety.fail("saturation_window_s", "at most " + std::to_string(kMaxSaturationWindowCycles) +
                                            " cycles at run.rate_hz");
@@ -567,16 +576,23 @@ void loadConfig(const std::vector<std::string>& paths, const std::vector<std::st
   const DitherSettings& dither = cfg.controller.dither;
   const bool dithers = dither.amplitude_nm.maxCoeff() > 0.0 || dither.hinge_fraction > 0.0;
   if (!simulated && dithers && cfg.estimator.enabled && !cfg.dither_on_hardware) {
-    throw ConfigError(out->source.fileOf("controller.dither") +
-                      ": controller.dither: a torque dither on hal.backend " + cfg.backend +
-                      " shakes the real arm; set controller.dither.allow_on_hardware: true to allow it");
+    // Blamed on the key that decided it: an explicit false, else the amplitude given.
+    const YamlSection d = controller.section("dither");
+    const char* key = d.has("allow_on_hardware") ? "allow_on_hardware"
+                      : d.has("hinge_fraction")  ? "hinge_fraction"
+                                                 : "amplitude_nm";
+    d.fail(key, "a torque dither on hal.backend " + cfg.backend +
+                    " shakes the real arm; set controller.dither.allow_on_hardware: true to allow it");
   }
   if (!simulated && cfg.compliance.enabled && cfg.compliance.source == ComplianceSource::kEstimate &&
       cfg.estimator.reversal_hold.enabled && !cfg.compliance.allow_estimator_reversal_hold) {
-    throw ConfigError(out->source.fileOf("estimator.reversal_hold") +
-                      ": estimator.reversal_hold: with compliance on the estimate on hal.backend " + cfg.backend +
-                      " the held estimate can hide a real force for up to max_s; set "
-                      "compliance.allow_estimator_reversal_hold: true to allow it");
+    const bool explicit_no = compliance.has("allow_estimator_reversal_hold");
+    const YamlSection hold = top.section("estimator").section("reversal_hold");
+    const std::string message = "with compliance on the estimate on hal.backend " + cfg.backend +
+                                " the held estimate (estimator.reversal_hold) can hide a real force for up to max_s; "
+                                "set compliance.allow_estimator_reversal_hold: true to allow it";
+    if (explicit_no) compliance.fail("allow_estimator_reversal_hold", message);
+    hold.fail("enabled", message);
   }
   if (!simulated && cfg.estimator.enabled && cfg.estimator.reference == ForceReference::kSimTruth) {
     throw ConfigError(out->source.fileOf("estimator.reference") +

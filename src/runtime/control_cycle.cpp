@@ -1,5 +1,6 @@
 #include "armd/runtime/control_cycle.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -306,21 +307,17 @@ CycleStatus ControlCycle::stepOnce() noexcept {
   // training, in an operator hold or retrain (an override), or without an estimator.
   const DitherSettings& dither = config_.controller.dither;
   const bool dithered_phase = phase.type == PhaseType::kHold || (dither.moving && phase.type == PhaseType::kSinusoids);
-  bool dither_capped[kJoints] = {false, false};
   if (dithered_phase && mode == ControlMode::kTest && !adapting && config_.estimator.enabled &&
       !trajectory_.overrideActive() && (dither.amplitude_nm.maxCoeff() > 0.0 || dither.hinge_fraction > 0.0)) {
-    out.torque_nm += controller_.ditherTorque(t_s_);
-    ++stats_.dither_cycles;
-    for (int i = 0; i < kJoints; ++i) {  // the sum stays below the drive's clamp
+    Vec2 cap_nm;
+    for (int i = 0; i < kJoints; ++i) {
       const DriveConstants& d = config_.arm.drive[i];
-      const double cap_nm =
-          kDitherCommandCapFraction * d.output_limit_v * d.km_nm_per_a * d.gear * d.command_a_per_v;
-      if (std::abs(out.torque_nm[i]) > cap_nm) {
-        out.torque_nm[i] = std::copysign(cap_nm, out.torque_nm[i]);
-        dither_capped[i] = true;
-      }
+      cap_nm[i] = kDitherCommandCapFraction * d.output_limit_v * d.km_nm_per_a * d.gear * d.command_a_per_v;
     }
-    if (dither_capped[0] || dither_capped[1]) ++stats_.dither_capped_cycles;
+    bool capped = false;  // only the dither gives way: the control torque is never cut
+    out.torque_nm = addDitherWithinCap(out.torque_nm, controller_.ditherTorque(t_s_), cap_nm, &capped);
+    ++stats_.dither_cycles;
+    if (capped) ++stats_.dither_capped_cycles;
   }
   rec.phase = phase_;
   rec.adapting = adapting ? 1 : 0;
@@ -355,7 +352,7 @@ CycleStatus ControlCycle::stepOnce() noexcept {
     clamped = clamped || cv.clamped;
     // Saturated without a break, or at one limit in a share of a sliding window (a clipped
     // oscillation never saturates for long at a time): SaturationMonitor.
-    const SaturationVerdict sat = saturation_[i].update(cv.clamped || dither_capped[i], out.torque_nm[i] >= 0.0);
+    const SaturationVerdict sat = saturation_[i].update(cv.clamped, out.torque_nm[i] >= 0.0);
     if (sat == SaturationVerdict::kStopRun) {
       return fault(kFaultSaturation, i, "output at its limit for safety.max_saturated_s (stuck encoder or blocked joint?)",
                    0, CycleStatus::kSafetyStop);

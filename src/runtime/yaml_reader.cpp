@@ -336,14 +336,27 @@ void setOrigin(ConfigSource& source, const std::string& dotted, int file_index) 
 
 void mergeMap(YAML::Node base, const YAML::Node& overlay, const std::string& path, int file_index,
               ConfigSource& source) {
+  const std::string& file = source.files[static_cast<std::size_t>(file_index)];
+  std::set<std::string> seen;
   for (auto it = overlay.begin(); it != overlay.end(); ++it) {
     const std::string key = it->first.Scalar();
     const std::string dotted = path.empty() ? key : path + "." + key;
+    if (!seen.insert(key).second) {  // as finish() refuses it in a single file
+      throw ConfigError(file + ":" + std::to_string(it->first.Mark().line + 1) + ": " + printableText(dotted) +
+                        ": key given twice");
+    }
     YAML::Node existing;
     for (auto b = base.begin(); b != base.end(); ++b) {
       if (b->first.IsScalar() && b->first.Scalar() == key) existing = b->second;
     }
     const YAML::Node value = it->second;
+    if (existing && existing.IsMap() && value.IsNull()) {
+      // "safety:" with nothing under it would drop the earlier file's whole section.
+      throw ConfigError(file + ":" + std::to_string(it->first.Mark().line + 1) + ": " + printableText(dotted) +
+                        ": empty here, but a map of keys in " + source.fileOf(dotted) + ":" +
+                        std::to_string(existing.Mark().line + 1) +
+                        " (a later --config merges into a map; it cannot empty it: give the keys to change)");
+    }
     if (existing && !existing.IsNull() && !value.IsNull()) {
       if (existing.IsMap() && value.IsMap()) {
         mergeMap(existing, value, dotted, file_index, source);
@@ -367,7 +380,7 @@ void mergeMap(YAML::Node base, const YAML::Node& overlay, const std::string& pat
 }  // namespace
 
 void mergeOverlay(YAML::Node base, const YAML::Node& overlay, int file_index, ConfigSource& source) {
-  mergeMap(base, overlay, "", file_index, source);
+  mergeMap(base, overlay, "", file_index, source);  // no node is shared: parseOneDocument refuses aliases
 }
 
 namespace {
@@ -402,29 +415,34 @@ void checkPlainTree(const YAML::Node& n, const std::string& origin, bool is_file
   }
 }
 
-// Records where a document's first event is; ignores the rest.
+// Records where a document's first event is, and its first anchor or alias.
 class FirstEventMark : public YAML::EventHandler {
  public:
   YAML::Mark mark = YAML::Mark::null_mark();
+  std::optional<YAML::Mark> anchor;  // an anchor or an alias: one node in two places
   void OnDocumentStart(const YAML::Mark& m) override { mark = m; }
   void OnDocumentEnd() override {}
-  void OnNull(const YAML::Mark& m, YAML::anchor_t) override { first(m); }
-  void OnAlias(const YAML::Mark& m, YAML::anchor_t) override { first(m); }
-  void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t, const std::string&) override { first(m); }
-  void OnSequenceStart(const YAML::Mark& m, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
-    first(m);
+  void OnNull(const YAML::Mark& m, YAML::anchor_t a) override { first(m, a); }
+  void OnAlias(const YAML::Mark& m, YAML::anchor_t) override {
+    first(m, 0);
+    if (!anchor) anchor = m;
+  }
+  void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t a, const std::string&) override { first(m, a); }
+  void OnSequenceStart(const YAML::Mark& m, const std::string&, YAML::anchor_t a, YAML::EmitterStyle::value) override {
+    first(m, a);
   }
   void OnSequenceEnd() override {}
-  void OnMapStart(const YAML::Mark& m, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
-    first(m);
+  void OnMapStart(const YAML::Mark& m, const std::string&, YAML::anchor_t a, YAML::EmitterStyle::value) override {
+    first(m, a);
   }
   void OnMapEnd() override {}
 
  private:
   bool seen_ = false;
-  void first(const YAML::Mark& m) {
+  void first(const YAML::Mark& m, YAML::anchor_t a) {
     if (!seen_) mark = m;
     seen_ = true;
+    if (a != YAML::NullAnchor && !anchor) anchor = m;
   }
 };
 
@@ -443,18 +461,27 @@ YAML::Node parseOneDocument(const std::string& text, const std::string& origin, 
   // #1319). The fuzz target found it. Instead: the first document through YAML::Load, and a
   // second, bounded pass that only asks whether anything follows it.
   YAML::Node root;
-  std::optional<YAML::Mark> second;
+  std::optional<YAML::Mark> second, anchor;
   try {
     root = YAML::Load(text);
     std::istringstream stream(text);
     YAML::Parser parser(stream);
     FirstEventMark first_document;
     FirstEventMark after_first;
-    if (parser.HandleNextDocument(first_document) && parser.HandleNextDocument(after_first)) second = after_first.mark;
+    const bool one = parser.HandleNextDocument(first_document);
+    anchor = first_document.anchor;
+    if (one && parser.HandleNextDocument(after_first)) second = after_first.mark;
   } catch (const YAML::ParserException& e) {
     throw ConfigError((is_file ? origin + ":" + std::to_string(e.mark.line + 1) : origin) + ": YAML syntax error: " + e.msg);
   } catch (const YAML::Exception& e) {
     throw ConfigError(origin + ": YAML error: " + e.msg);
+  }
+  if (anchor) {
+    // A shared node would take a change made through one of its places (an overlay, a
+    // --set) to all of them.
+    throw ConfigError((is_file ? origin + ":" + std::to_string(anchor->line + 1) : origin) +
+                      ": YAML anchors and aliases are not accepted (each value in one place; share settings with "
+                      "a later --config instead)");
   }
   if (second) {
     throw ConfigError((is_file ? origin + ":" + std::to_string(second->line + 1) : origin) +

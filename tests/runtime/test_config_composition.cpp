@@ -202,32 +202,30 @@ TEST(ConfigComposition, HardwareGuardsForDitherReversalHoldAndRereads) {
   TempDir dir;
   const std::string estimate = sourcePath("config/estimate.yaml");
   const std::string compliance = sourcePath("config/compliance.yaml");
-  // The shipped rig configs carry the explicit keys.
-  EXPECT_EQ(loadError({estimate}), "");
-  EXPECT_EQ(loadError({compliance}), "");
-  std::string err = loadError({estimate}, {"controller.dither.allow_on_hardware=false"});
-  EXPECT_NE(err.find("controller.dither: a torque dither on hal.backend comedi shakes the real arm; set "
-                     "controller.dither.allow_on_hardware: true"),
+  // The shipped rig configs leave both to the operator: refused on comedi as they are,
+  // naming the key that decides, and accepted once allowed.
+  const std::string allow = "controller.dither.allow_on_hardware=true";
+  std::string err = loadError({estimate});
+  EXPECT_NE(err.find("config/estimate.yaml:"), std::string::npos) << err;
+  EXPECT_NE(err.find("controller.dither.allow_on_hardware: a torque dither on hal.backend comedi shakes the real "
+                     "arm; set controller.dither.allow_on_hardware: true"),
             std::string::npos)
       << err;
-  EXPECT_EQ(loadError({estimate}, {"controller.dither.allow_on_hardware=false", "controller.dither.hinge_fraction=0"}),
-            "");  // no dither, nothing to allow
+  EXPECT_EQ(loadError({estimate}, {allow}), "");
+  EXPECT_EQ(loadError({estimate}, {"controller.dither.hinge_fraction=0"}), "");  // no dither, nothing to allow
+  EXPECT_EQ(loadError({sourcePath("config/train.yaml")}), "");  // no estimator in training: no dither
   // In simulation no key is needed.
-  EXPECT_EQ(loadError({estimate, sourcePath("config/plants/rig_like.yaml")},
-                      {"controller.dither.allow_on_hardware=false"}),
-            "");
-  err = loadError({compliance}, {"compliance.allow_estimator_reversal_hold=false"});
-  EXPECT_NE(err.find("estimator.reversal_hold: with compliance on the estimate on hal.backend comedi"),
+  EXPECT_EQ(loadError({estimate, sourcePath("config/plants/rig_like.yaml")}), "");
+  err = loadError({compliance}, {allow});
+  EXPECT_NE(err.find("compliance.allow_estimator_reversal_hold: with compliance on the estimate on hal.backend comedi"),
             std::string::npos)
       << err;
-  EXPECT_EQ(loadError({compliance}, {"compliance.allow_estimator_reversal_hold=false",
-                                     "estimator.reversal_hold.enabled=false"}),
-            "");
-  EXPECT_EQ(loadError({compliance}, {"compliance.allow_estimator_reversal_hold=false", "compliance.source=sensor"}),
-            "");
+  EXPECT_EQ(loadError({compliance}, {allow, "compliance.allow_estimator_reversal_hold=true"}), "");
+  EXPECT_EQ(loadError({compliance}, {allow, "estimator.reversal_hold.enabled=false"}), "");
+  EXPECT_EQ(loadError({compliance}, {allow, "compliance.source=sensor"}), "");
   // Glitch re-reads: at most 4 per joint and cycle (16 was accepted before).
-  EXPECT_EQ(loadError({estimate}, {"state_estimation.glitch_max_rereads=4"}), "");
-  err = loadError({estimate}, {"state_estimation.glitch_max_rereads=5"});
+  EXPECT_EQ(loadError({estimate}, {allow, "state_estimation.glitch_max_rereads=4"}), "");
+  err = loadError({estimate}, {allow, "state_estimation.glitch_max_rereads=5"});
   EXPECT_NE(err.find("state_estimation.glitch_max_rereads: value 5 out of range [0, 4]"), std::string::npos) << err;
 }
 

@@ -295,35 +295,32 @@ TEST(SaturationWindow, AClippedSineTripsTheWindowWhereTheRunNeverLasts) {
   EXPECT_EQ(firstStop(m, 2000, [](long n) { return n % 1000 < 250 && n % 10 < 9 ? 40.0 : 0.0; }, 31.0), -1);
 }
 
-// The dither plus the control torque never passes 90 % of the drive limit, and the cycles
-// the cap acted are counted: a 60 N m dither (beyond the 34.4 N m the drive gives) in the
-// idealised stationary hold.
-TEST(Dither, TheSumIsCappedBelowTheDriveLimitAndCounted) {
+// Only the dither gives way to the cap (90 % of the drive limit): the control torque is
+// never cut, and where it alone reaches the cap there is no dither (issue 17).
+TEST(Dither, OnlyTheDitherGivesWayToTheCap) {
+  const Vec2 cap(31.0, 30.8);
+  bool capped = true;
+  EXPECT_EQ(addDitherWithinCap(Vec2(10, -5), Vec2(7, 4), cap, &capped), Vec2(17, -1));
+  EXPECT_FALSE(capped);
+  EXPECT_EQ(addDitherWithinCap(Vec2(28, -29), Vec2(7, -4), cap, &capped), Vec2(31, -30.8));  // the dither clipped
+  EXPECT_TRUE(capped);
+  EXPECT_EQ(addDitherWithinCap(Vec2(28, 0), Vec2(-7, 4), cap, &capped), Vec2(21, 4));  // the other way: whole
+  EXPECT_FALSE(capped);
+  EXPECT_EQ(addDitherWithinCap(Vec2(33, -32), Vec2(-7, 5), cap, &capped), Vec2(33, -32));  // no room: no dither
+  EXPECT_TRUE(capped);
+}
+
+// In the cycle: the capped cycles of a 30 N m dither in the idealised stationary hold are
+// counted, and the control torque alone decides the saturation stop.
+TEST(Dither, CappedCyclesAreCountedInTheCycle) {
   SimRig rig("config/sim_estimate_stationary.yaml",
-             {"trajectory.phases.1.duration_s=4", "trajectory.phases.3.duration_s=1", "run.control_log_rate_hz=3000",
-              "controller.dither.amplitude_nm=[30, 20]", "sim.external_force.pushes=[]"});
-  double max_nm[2] = {0, 0};
-  CycleStatus status = CycleStatus::kRunning;
-  while (status == CycleStatus::kRunning) {
-    status = rig.cycle->step();
-    ControlRecord r;
-    while (rig.control_queue.tryPop(r)) {
-      for (int i = 0; i < 2; ++i) {
-        if (r.phase == 3) max_nm[i] = std::max(max_nm[i], std::abs(r.tau_cmd_nm[i]));
-      }
-    }
-    ParamsRecord p;
-    while (rig.params_queue.tryPop(p)) {
-    }
-  }
-  EXPECT_EQ(status, CycleStatus::kFinished);
+             {"trajectory.phases.1.duration_s=4", "trajectory.phases.3.duration_s=1",
+              "controller.dither.amplitude_nm=[30, 0]", "sim.external_force.pushes=[]"});
+  EXPECT_EQ(rig.run(), CycleStatus::kFinished);
   const CycleStats& st = rig.cycle->stats();
   EXPECT_EQ(st.dither_cycles, 3000u);  // the 1 s hold
   EXPECT_GT(st.dither_capped_cycles, 300u);
   EXPECT_LT(st.dither_capped_cycles, st.dither_cycles);
-  EXPECT_EQ(st.clamped_cycles, 0u);  // the drive's own clamp never acts
-  EXPECT_NEAR(max_nm[0], kDitherCommandCapFraction * 5.0 * 0.0855 * 161 * 0.5, 1e-9);
-  EXPECT_LE(max_nm[1], kDitherCommandCapFraction * 5.0 * 0.0855 * 160 * 0.5 + 1e-9);
 }
 
 TEST(OperatorCommands, HoldAtFullSpeedBrakesWithoutJumpOrSaturation) {

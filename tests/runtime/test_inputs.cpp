@@ -88,6 +88,11 @@ TEST(Inputs, OneYamlDocumentOnlyAndNoTagsOrComplexKeys) {
   for (int i = 1; i < 40; ++i) block += std::string(2 * i, ' ') + "k:\n";
   err = textError(dir, base + block);
   EXPECT_NE(err.find("nested deeper than 32 levels"), std::string::npos) << err;
+  // Anchors and aliases (issue 17): a later --config or a --set that changes one place of
+  // a shared node would change all of them.
+  err = textError(dir, editedConfig(kTrain, "train: {kp: [5000, 5000], kd: [300, 300]}",
+                                    "train: &gains {kp: [5000, 5000], kd: [300, 300]}"));
+  EXPECT_NE(err.find("YAML anchors and aliases are not accepted"), std::string::npos) << err;
 }
 
 // yaml-cpp 0.7's LoadAll never returns on a stray token after a document (it reports one

@@ -36,9 +36,15 @@ struct DitherSettings {
   // amplitude, so the dither follows the stiction the controller has learned.
   double hinge_fraction = 0.0;
 };
-// The dither plus the control torque is capped at this fraction of the drive's limit, so
-// that the dither never drives the output into its clamp (the cap's cycles are counted).
+// The dither plus the control torque is capped at this fraction of the drive's limit: only
+// the dither gives way (none where the control torque alone reaches the cap), so the dither
+// never drives the output into its clamp nor takes holding torque away (the cap's cycles are
+// counted).
 constexpr double kDitherCommandCapFraction = 0.9;
+
+// control + dither per joint, with only the dither giving way so that |sum| <= cap_nm
+// (no dither where |control| alone reaches the cap). *capped: the dither gave way.
+Vec2 addDitherWithinCap(const Vec2& control_nm, const Vec2& dither_nm, const Vec2& cap_nm, bool* capped) noexcept;
 
 struct ControllerSettings {
   PdGains train;                               // Table A.2, training

@@ -44,7 +44,7 @@ struct CycleStats {
   std::uint64_t cycles = 0;
   std::uint64_t clamped_cycles = 0;     // output limited by arm.output_limit_v
   std::uint64_t dither_cycles = 0;      // a test hold's dither was added (controller.dither)
-  std::uint64_t dither_capped_cycles = 0;  // ... and the sum hit kDitherCommandCapFraction of the drive limit
+  std::uint64_t dither_capped_cycles = 0;  // ... and gave way to keep the sum at kDitherCommandCapFraction
   std::uint64_t encoder_rereads = 0;
   std::uint64_t encoder_glitches_kept = 0;  // implausible jumps still there after all re-reads
   double tracking_sq_sum[kJoints] = {0, 0};
