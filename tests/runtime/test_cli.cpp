@@ -403,7 +403,9 @@ TEST(CliRealtime, OperatorCommandsOnARunningDaemon) {
   const auto bad = runArmdBinary("ctl --socket " + sock + " 'launch missiles'");
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.output.find("error: unknown command 'launch missiles'"), std::string::npos) << bad.output;
-  EXPECT_EQ(ctl(sock, "save-params"), "ok save-params\n");
+  // The reply says what was written (issue 18), and status reports it.
+  EXPECT_EQ(ctl(sock, "save-params").rfind("ok save-params: learned parameters at t = ", 0), 0u);
+  EXPECT_NE(ctl(sock, "status").find("\"last_save\":{\"ok\":true"), std::string::npos);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   EXPECT_NO_THROW(YAML::LoadFile(dir / "run/learned_params.yaml"));
   // Somebody who is neither the socket's owner nor in its group is refused by the kernel.

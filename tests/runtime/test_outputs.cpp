@@ -439,6 +439,34 @@ TEST(CliOutputs, AWriteFailureMidRunKeepsControlAndTheLearnedParameters) {
   EXPECT_NO_THROW(loadLearnedParams(dir / "run/learned_params.yaml"));
 }
 
+// Issue 18: a save that fails is an error reply with the reason (before: "ok"), and status
+// reports the last save's result.
+TEST(CliOutputs, AFailedSaveParamsIsAnErrorReplyAndStatusSaysSo) {
+  TempDir dir;
+  const std::string sock = dir / "s.sock";
+  ASSERT_EQ(::mkdir((dir / "copies").c_str(), 0755), 0);
+  const pid_t pid = test::startArmd("--config config/sim_realtime.yaml --log-dir " + dir / "run" +
+                                        " --set realtime.socket=" + sock + " --set params.save=" + dir / "copies/p.yaml" +
+                                        " --set trajectory.phases.2.duration_s=0 --set realtime.hard_limit_us=10000000"
+                                        " --set realtime.max_consecutive_misses=1000000",
+                                    dir / "out.txt");
+  std::string reply, error;
+  for (int i = 0; i < 200 && !(sendCommand(sock, "status", &reply, &error, 1000) && reply.find("cycles") != std::string::npos); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_NE(reply.find("\"last_save\":null"), std::string::npos) << reply;
+  ASSERT_TRUE(sendCommand(sock, "save-params", &reply, &error, 5000)) << error;
+  EXPECT_EQ(reply.rfind("ok save-params", 0), 0u) << reply;
+  ASSERT_EQ(std::system(("rm -rf '" + dir / "copies" + "'").c_str()), 0);  // the copy's directory goes away
+  ASSERT_TRUE(sendCommand(sock, "save-params", &reply, &error, 5000)) << error;
+  EXPECT_EQ(reply.rfind("error: save-params failed: ", 0), 0u) << reply;
+  EXPECT_NE(reply.find(dir / "copies/p.yaml"), std::string::npos) << reply;
+  ASSERT_TRUE(sendCommand(sock, "status", &reply, &error, 2000)) << error;
+  EXPECT_NE(reply.find("\"last_save\":{\"ok\":false"), std::string::npos) << reply;
+  ASSERT_TRUE(sendCommand(sock, "stop", &reply, &error, 2000)) << error;
+  test::exitCodeOf(pid);
+}
+
 TEST(CliOutputs, SaveParamsIsNeverOkWithoutBeingWritten) {
   TempDir dir;
   const std::string sock = dir / "s.sock";
@@ -455,7 +483,7 @@ TEST(CliOutputs, SaveParamsIsNeverOkWithoutBeingWritten) {
   int ok = 0, busy = 0;
   for (int i = 0; i < 200; ++i) {
     ASSERT_TRUE(sendCommand(sock, "save-params", &reply, &error, 2000)) << error;
-    if (reply == "ok save-params") ++ok;
+    if (reply.rfind("ok save-params: learned parameters at t = ", 0) == 0) ++ok;
     else if (reply.find("error: busy") == 0) ++busy;
     else ADD_FAILURE() << reply;
   }
@@ -464,7 +492,7 @@ TEST(CliOutputs, SaveParamsIsNeverOkWithoutBeingWritten) {
     bool accepted = false;
     for (int attempt = 0; attempt < 60 && !accepted; ++attempt) {
       ASSERT_TRUE(sendCommand(sock, "save-params", &reply, &error, 2000)) << error;
-      accepted = reply == "ok save-params";
+      accepted = reply.rfind("ok save-params: learned parameters at t = ", 0) == 0;
       if (!accepted) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     EXPECT_TRUE(accepted) << reply;
