@@ -1,7 +1,16 @@
 #include "mujoco/mujoco_arm.hpp"
 
+#include <spdlog/spdlog.h>
+
+#include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <vector>
+
+#include "armd/runtime/input_file.hpp"
 
 #include "armd/runtime/yaml_reader.hpp"
 
@@ -54,11 +63,157 @@ bool inSubtree(const mjModel* m, int body, int root) {
   return root == 0;
 }
 
+// Models that cannot exist are refused before motion (issue 18): MuJoCo's compiler takes a
+// mass of -1.896 or nan as 0 and a negative armature as given, and the arm then moves as
+// something else. Every moving body: a finite mass in (0, kMaxBodyMassKg], principal
+// inertias finite, positive and meeting the triangle inequality; every dof: armature,
+// damping and frictionloss finite and >= 0; and one step from rest that MuJoCo takes
+// without a warning or a non-finite acceleration.
+constexpr double kMaxBodyMassKg = 1000.0;
+
+void checkPhysical(const mjModel* m, const std::string& path) {
+  for (int b = 1; b < m->nbody; ++b) {
+    const char* name = mj_id2name(m, mjOBJ_BODY, b);
+    const std::string body = std::string("body '") + (name ? name : std::to_string(b).c_str()) + "'";
+    const double mass = m->body_mass[b];
+    if (!std::isfinite(mass) || !(mass > 0.0) || mass > kMaxBodyMassKg) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.6g", mass);
+      throw ConfigError(path + ": " + body + " has a mass of " + buf + " kg after MuJoCo's compile; a moving body " +
+                        "needs a finite mass in (0, 1000] kg (the file gives it, or its geoms do)");
+    }
+    const double* in = m->body_inertia + 3 * b;
+    const bool finite = std::isfinite(in[0]) && std::isfinite(in[1]) && std::isfinite(in[2]);
+    if (!finite || !(in[0] > 0.0 && in[1] > 0.0 && in[2] > 0.0) || in[0] + in[1] < in[2] * (1 - 1e-9) ||
+        in[1] + in[2] < in[0] * (1 - 1e-9) || in[0] + in[2] < in[1] * (1 - 1e-9)) {
+      char buf[128];
+      std::snprintf(buf, sizeof buf, "[%.6g %.6g %.6g]", in[0], in[1], in[2]);
+      throw ConfigError(path + ": " + body + " has principal inertias " + buf +
+                        " kg m^2: not a positive definite inertia of a rigid body (each > 0, each at most the sum "
+                        "of the other two)");
+    }
+  }
+  for (int v = 0; v < m->nv; ++v) {
+    const double values[3] = {m->dof_armature[v], m->dof_damping[v], m->dof_frictionloss[v]};
+    const char* names[3] = {"armature", "damping", "frictionloss"};
+    for (int k = 0; k < 3; ++k) {
+      if (!std::isfinite(values[k]) || values[k] < 0.0) {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "%.6g", values[k]);
+        throw ConfigError(path + ": dof " + std::to_string(v) + " has " + names[k] + " " + buf +
+                          "; it must be finite and >= 0");
+      }
+    }
+  }
+  DataPtr data(mj_makeData(m));
+  mjData* d = data.get();
+  mj_resetData(m, d);
+  mj_step(m, d);
+  bool finite = true;
+  for (int v = 0; v < m->nv; ++v) finite = finite && std::isfinite(d->qacc[v]) && std::isfinite(d->qvel[v]);
+  for (int w = 0; w < mjNWARNING; ++w) {
+    if (d->warning[w].number > 0 || !finite) {
+      throw ConfigError(path + ": MuJoCo cannot step the model from rest (warning " + std::to_string(w) +
+                        (finite ? "" : ", non-finite acceleration") + ")");
+    }
+  }
+}
+
+}  // namespace
+
+namespace {
+
+constexpr std::size_t kMaxMjcfBytes = 4u << 20;      // an MJCF file (shipped: ~5 kB)
+constexpr std::size_t kMaxAssetBytes = 64u << 20;    // a mesh, texture or height field
+constexpr std::size_t kMaxModelBytes = 256u << 20;   // all of them together
+constexpr int kMaxIncludeDepth = 8;
+
+std::string directoryOf(const std::string& path) {
+  const auto slash = path.rfind('/');
+  return slash == std::string::npos ? "" : path.substr(0, slash + 1);
+}
+
+std::string baseName(const std::string& path) {
+  const auto slash = path.rfind('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+// The value of every `attribute="..."` in an XML text (enough for MJCF's file references).
+std::vector<std::string> attributeValues(const std::string& xml, const std::string& attribute) {
+  std::vector<std::string> out;
+  const std::string key = attribute + "=";
+  for (std::size_t pos = xml.find(key); pos != std::string::npos; pos = xml.find(key, pos + 1)) {
+    if (pos > 0 && !std::isspace(static_cast<unsigned char>(xml[pos - 1]))) continue;  // e.g. meshfile=
+    const std::size_t open = pos + key.size();
+    if (open >= xml.size() || (xml[open] != '"' && xml[open] != '\'')) continue;
+    const std::size_t close = xml.find(xml[open], open + 1);
+    if (close == std::string::npos) break;
+    out.push_back(xml.substr(open + 1, close - open - 1));
+  }
+  return out;
+}
+
+// MuJoCo's own messages go to armd's log, never to MUJOCO_LOG.TXT in the working directory.
+void mujocoWarning(const char* message) { spdlog::warn("MuJoCo: {}", message); }
+void mujocoError(const char* message) {
+  spdlog::error("MuJoCo: {} (a fatal error of the engine; exit {})", message, 3);
+  std::_Exit(3);  // MuJoCo's error handler must not return
+}
+
+// Reads `path` (an MJCF file) and every file it references into the VFS, as regular files
+// within size caps (issue 18): a FIFO, a device or a huge file is refused here, at --check.
+void addToVfs(mjVFS* vfs, const std::string& path, const std::string& contents, std::size_t* total) {
+  const std::string name = baseName(path);
+  if (mj_findFileVFS(vfs, name.c_str()) >= 0) return;  // already there
+  *total += contents.size();
+  if (*total > kMaxModelBytes) throw ConfigError(path + ": the model's files exceed 256 MiB together");
+  if (mj_makeEmptyFileVFS(vfs, name.c_str(), static_cast<int>(contents.size())) != 0) {
+    throw ConfigError(path + ": cannot hold the model's files in memory (MuJoCo's VFS is full or the name too long)");
+  }
+  const int i = mj_findFileVFS(vfs, name.c_str());
+  std::memcpy(vfs->filedata[i], contents.data(), contents.size());
+}
+
+void readMjcf(mjVFS* vfs, const std::string& path, int depth, std::size_t* total) {
+  if (depth > kMaxIncludeDepth) throw ConfigError(path + ": includes nested deeper than 8 levels");
+  const std::string xml = readInputFile(path, kMaxMjcfBytes, "MJCF model");
+  addToVfs(vfs, path, xml, total);
+  const std::string dir = directoryOf(path);
+  std::string meshdir, texturedir;
+  for (const std::string& v : attributeValues(xml, "meshdir")) meshdir = v.empty() || v.back() == '/' ? v : v + "/";
+  for (const std::string& v : attributeValues(xml, "texturedir")) texturedir = v.empty() || v.back() == '/' ? v : v + "/";
+  for (const std::string& file : attributeValues(xml, "file")) {
+    const bool is_xml = file.size() > 4 && file.compare(file.size() - 4, 4, ".xml") == 0;
+    if (is_xml) {
+      readMjcf(vfs, file[0] == '/' ? file : dir + file, depth + 1, total);
+      continue;
+    }
+    const bool texture = file.find(".png") != std::string::npos;
+    const std::string sub = texture ? texturedir : meshdir;
+    const std::string asset = file[0] == '/' ? file : dir + sub + file;
+    addToVfs(vfs, asset, readInputFile(asset, kMaxAssetBytes, "MJCF asset"), total);
+  }
+}
+
 }  // namespace
 
 ModelPtr loadModel(const std::string& path) {
+  static const bool handlers = [] {
+    mju_user_warning = mujocoWarning;
+    mju_user_error = mujocoError;
+    return true;
+  }();
+  (void)handlers;
+  auto vfs = std::make_unique<mjVFS>();  // ~2 MB of names: on the heap
+  mj_defaultVFS(vfs.get());
+  struct VfsGuard {
+    mjVFS* vfs;
+    ~VfsGuard() { mj_deleteVFS(vfs); }
+  } guard{vfs.get()};
+  std::size_t total = 0;
+  readMjcf(vfs.get(), path, 0, &total);
   char error[1024] = "";
-  ModelPtr model(mj_loadXML(path.c_str(), nullptr, error, sizeof error));
+  ModelPtr model(mj_loadXML(baseName(path).c_str(), vfs.get(), error, sizeof error));
   if (!model) throw ConfigError(path + ": cannot load the MuJoCo model: " + error);
   return model;
 }
@@ -136,6 +291,7 @@ ArmLayout describeArm(const mjModel* m, const std::string& path) {
     throw ConfigError(path + ": gravity must point along -z, is " + show(gravity));
   }
 
+  checkPhysical(m, path);
   // The links as rigid bodies -> (A-17).
   PitchRollBodies& bodies = out.bodies;
   bodies.l1_m = out.links.l1_m;

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <sys/stat.h>
+
 #include <cmath>
 
 #include "../support/test_util.hpp"
@@ -68,6 +70,35 @@ TEST(CliMujoco, RigConfigsOnTheMujocoPlant) {
     EXPECT_LE(t["main"]["rms_n"][k].as<double>(), 1.0) << "axis " << k;
   }
   EXPECT_LE(t["shadow"]["delay_ms"].as<double>(), 10.0);
+}
+
+// Issue 18: armd reads the MJCF and what it references itself, as regular files within
+// size caps, and hands them to MuJoCo from memory: a FIFO (the model or an include) is
+// refused at --check at once (before: --check hung for good, deaf to SIGTERM), and MuJoCo's
+// warnings go to armd's log, never to MUJOCO_LOG.TXT in the working directory.
+TEST(CliMujoco, ModelFilesAreReadByArmdWithinCapsAndMujocoLogsToArmd) {
+  TempDir dir;
+  ASSERT_EQ(::mkfifo((dir / "fifo.xml").c_str(), 0644), 0);
+  std::string shipped = test::readFile(test::sourcePath("config/mujoco/pitch_roll.xml"));
+  std::string with_include = shipped;
+  with_include.replace(with_include.find("<worldbody>"), 11, "<include file=\"fifo.xml\"/>\n  <worldbody>");
+  test::writeFile(dir / "includes_fifo.xml", with_include);
+  std::string nan = shipped;
+  nan.replace(nan.find("mass=\"1.896\""), 13, "mass=\"nan\"");
+  test::writeFile(dir / "nan.xml", nan);
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {dir / "fifo.xml", dir / "fifo.xml: is a FIFO, expected a regular file (MJCF model)"},
+      {dir / "includes_fifo.xml", dir / "fifo.xml: is a FIFO, expected a regular file (MJCF model)"},
+      {dir / "nan.xml", "body 'roll_link' has a mass of 0 kg"},
+  };
+  for (const auto& [model, message] : cases) {
+    const auto r = runArmdBinary("--config config/mujoco_train.yaml --set mujoco.model=" + model + " --check");
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << r.output;
+  }
+  const auto r = runArmdBinary("--config config/mujoco_train.yaml --set mujoco.model=" + dir / "nan.xml" + " --check");
+  EXPECT_NE(r.output.find("[warning] MuJoCo: XML contains a 'NaN'"), std::string::npos) << r.output;
+  EXPECT_FALSE(test::exists(test::sourcePath("MUJOCO_LOG.TXT")));
 }
 
 TEST(CliMujoco, AdmittanceOnTheJr3SettlesAgainstTheMujocoWall) {

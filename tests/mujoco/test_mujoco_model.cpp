@@ -3,6 +3,8 @@
 // frame at random states (issue 12). Nothing here is armd's own plant.
 #include <gtest/gtest.h>
 
+#include <tuple>
+
 #include <Eigen/Geometry>
 #include <cmath>
 #include <random>
@@ -13,6 +15,7 @@
 #include "armd/runtime/yaml_reader.hpp"
 #include "mujoco/mujoco_arm.hpp"
 #include "mujoco/mujoco_backend.hpp"
+#include "../support/test_util.hpp"
 
 namespace armd::mujoco {
 namespace {
@@ -215,6 +218,43 @@ TEST(MujocoModel, StaticJr3ReadingMatchesArmdsSensorChain) {
   }
   std::printf("static JR3: MuJoCo vs armd's simulated reading, worst %.3g N\n", worst);
   EXPECT_LT(worst, 1e-6);
+}
+
+// Issue 18: models that cannot exist are refused when the configuration is read (before:
+// a mass of -1.896, 0 or nan was simulated as 0 and a negative armature passed --check).
+TEST(MujocoModel, ModelsThatCannotExistAreRefused) {
+  test::TempDir dir;
+  const std::string shipped = test::readFile(test::sourcePath("config/mujoco/pitch_roll.xml"));
+  const auto edited = [&](const std::string& from, const std::string& to) {
+    std::string text = shipped;
+    const auto pos = text.find(from);
+    EXPECT_NE(pos, std::string::npos) << from;
+    return text.replace(pos, from.size(), to);
+  };
+  const std::vector<std::tuple<std::string, std::string, std::string>> cases = {
+      {"mass=\"1.896\"", "mass=\"-1.896\"", "body 'roll_link' has a mass of"},
+      {"mass=\"1.896\"", "mass=\"0\"", "body 'roll_link' has a mass of 0 kg"},
+      {"mass=\"1.896\"", "mass=\"nan\"", "body 'roll_link' has a mass of"},
+      {"mass=\"1.896\"", "mass=\"1e30\"", "body 'roll_link' has a mass of 1e+30 kg"},
+      {"armature=\"0.95744\"", "armature=\"-0.95744\"", "has armature -0.95744"},
+      {"damping=\"0.25\"", "damping=\"-0.25\"", "has damping -0.25"},
+      {"frictionloss=\"0.25\"", "frictionloss=\"-0.25\"", "has frictionloss -0.25"},
+  };
+  for (const auto& [from, to, message] : cases) {
+    test::writeFile(dir / "arm.xml", edited(from, to));
+    std::string error;
+    try {
+      const ModelPtr model = loadModel(dir / "arm.xml");
+      describeArm(model.get(), dir / "arm.xml");
+    } catch (const ConfigError& e) {
+      error = e.what();
+    }
+    EXPECT_NE(error.find(dir / "arm.xml: "), std::string::npos) << to << ": " << error;
+    EXPECT_NE(error.find(message), std::string::npos) << to << ": " << error;
+  }
+  test::writeFile(dir / "arm.xml", shipped);  // and the shipped one passes
+  const ModelPtr model = loadModel(dir / "arm.xml");
+  EXPECT_NO_THROW(describeArm(model.get(), dir / "arm.xml"));
 }
 
 TEST(MujocoModel, BadModelsAreRejectedNamingTheFile) {
