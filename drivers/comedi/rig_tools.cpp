@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 
 #include "armd/core/counter_unwrap.hpp"
@@ -24,6 +25,24 @@ bool zeroAllOutputs(const ComediSettings& settings, std::vector<std::string>* li
     ~Closer() { comedi_close(dev); }
   } closer{dev};
   if (!checkDaqIdentity(dev, s, error)) return false;
+  // The calibrated zero where the board has a calibration file (issue 18): the software
+  // polynomial of a soft-calibrated subdevice, else the caldacs set from the file and the
+  // nominal code; without a file, the nominal code.
+  comedi_calibration_t* calibration = nullptr;
+  std::string cal_path = s.calibration_file;
+  if (s.calibration != Calibration::kOff && cal_path.empty()) {
+    if (char* p = comedi_get_default_calibration_path(dev)) {
+      cal_path = p;
+      std::free(p);
+    }
+  }
+  if (s.calibration != Calibration::kOff && !cal_path.empty()) calibration = comedi_parse_calibration_file(cal_path.c_str());
+  struct CalibrationCleanup {
+    comedi_calibration_t* c;
+    ~CalibrationCleanup() {
+      if (c) comedi_cleanup_calibration(c);
+    }
+  } cleanup{calibration};
   bool ok = true;
   int written = 0;
   const int n_subdevices = comedi_get_n_subdevices(dev);
@@ -35,7 +54,19 @@ bool zeroAllOutputs(const ComediSettings& settings, std::vector<std::string>* li
       const unsigned c = static_cast<unsigned>(ch);
       comedi_range* range = comedi_get_range(dev, u, c, 0);
       const lsampl_t maxdata = comedi_get_maxdata(dev, u, c);
-      const lsampl_t code = range ? comedi_from_phys(0.0, range, maxdata) : maxdata / 2 + 1;
+      lsampl_t code = range ? comedi_from_phys(0.0, range, maxdata) : maxdata / 2 + 1;
+      const char* how = "nominal";
+      if (calibration) {
+        const int flags = comedi_get_subdevice_flags(dev, u);
+        comedi_polynomial_t poly;
+        if (flags >= 0 && (static_cast<unsigned>(flags) & SDF_SOFT_CALIBRATED) &&
+            comedi_get_softcal_converter(u, c, 0, COMEDI_FROM_PHYSICAL, calibration, &poly) == 0) {
+          code = comedi_from_physical(0.0, &poly);
+          how = "calibrated";
+        } else if (comedi_apply_parsed_calibration(dev, u, c, 0, AREF_GROUND, calibration) == 0) {
+          how = "calibrated";  // the caldacs now hold the file's values: the nominal code is the calibrated zero
+        }
+      }
       char line[160];
       if (comedi_data_write(dev, u, c, 0, AREF_GROUND, code) < 0) {
         const int err = comedi_errno();
@@ -45,7 +76,7 @@ bool zeroAllOutputs(const ComediSettings& settings, std::vector<std::string>* li
         ok = false;
         continue;
       }
-      std::snprintf(line, sizeof line, "AO subdevice %d channel %d: 0 V (code %u)", sub, ch, code);
+      std::snprintf(line, sizeof line, "AO subdevice %d channel %d: 0 V (code %u, %s)", sub, ch, code, how);
       lines->push_back(line);
       ++written;
     }

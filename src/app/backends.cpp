@@ -195,4 +195,29 @@ std::unique_ptr<Backend> readBackend(LoadedConfig* loaded) {
 #endif
 }
 
+bool zeroComediOutputs(LoadedConfig* loaded, std::vector<std::string>* lines, std::string* error) {
+  const YAML::Node hal = loaded->root["hal"];
+  const std::string backend =
+      hal && hal.IsMap() && hal["backend"] && hal["backend"].IsScalar() ? hal["backend"].Scalar() : "sim";
+  if (backend != "comedi" && (!loaded->comedi_node || loaded->comedi_node.IsNull())) {
+    lines->push_back("hal.backend " + backend + ": simulated, no outputs to zero");
+    return true;
+  }
+  if (!loaded->comedi_node || loaded->comedi_node.IsNull()) {
+    throw ConfigError(loaded->source.fileList() + ": hal.comedi: armd zero needs the board (hal.comedi.device)");
+  }
+#ifdef ARMD_HAVE_COMEDI
+  const Config defaults;  // what the settings borrow from elsewhere (rate, limits) does not matter to the zero
+  LoadedConfig no_jr3;
+  no_jr3.source = loaded->source;
+  const comedi::ComediSettings settings =
+      comedi::readComediSettings(comediSection(*loaded), jr3Section(no_jr3), defaults);
+  return comedi::zeroAllOutputs(settings, lines, error);
+#else
+  (void)lines;
+  *error = "this armd was built without the comedi backend (-DARMD_WITH_COMEDI=OFF)";
+  return false;
+#endif
+}
+
 }  // namespace armd

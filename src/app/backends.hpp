@@ -54,4 +54,10 @@ class Backend {
 // Throws ConfigError naming file, key and line.
 std::unique_ptr<Backend> readBackend(LoadedConfig* loaded);
 
+// armd zero (issue 18): reads hal.comedi alone from the composed tree (composeConfigTree),
+// so that an error elsewhere in the configuration cannot keep the outputs from being
+// zeroed, and writes 0 V to every analogue output (calibrated where a calibration file
+// exists) and the heartbeat line low. Throws ConfigError for a bad hal.comedi.
+bool zeroComediOutputs(LoadedConfig* loaded, std::vector<std::string>* lines, std::string* error);
+
 }  // namespace armd

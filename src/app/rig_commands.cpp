@@ -30,13 +30,21 @@ std::unique_ptr<Backend> readRigBackend(const CliOptions& options, LoadedConfig*
 }  // namespace
 
 int runZero(const CliOptions& options) {
+  spdlog::set_pattern("%Y-%m-%d %H:%M:%S.%e [%^%l%$] %v");
   LoadedConfig loaded;
-  int code = kExitCompleted;
-  const std::unique_ptr<Backend> backend = readRigBackend(options, &loaded, &code);
-  if (!backend) return code;
   std::vector<std::string> lines;
   std::string error;
-  const bool ok = backend->zeroOutputs(&lines, &error);
+  bool ok = false;
+  try {  // hal.comedi alone: nothing else in the files can keep the outputs from 0 V
+    composeConfigTree(options.config_paths, options.overrides, &loaded);
+    ok = zeroComediOutputs(&loaded, &lines, &error);
+  } catch (const ConfigError& e) {
+    spdlog::error("{}", e.what());
+    return kExitConfig;
+  } catch (const std::exception& e) {
+    spdlog::error("internal error while reading the configuration: {}", e.what());
+    return kExitInternal;
+  }
   for (const std::string& line : lines) spdlog::info("{}", line);
   if (!ok) {
     spdlog::error("{} (exit {})", error, static_cast<int>(kExitHardware));

@@ -457,7 +457,8 @@ void loadConfig(const std::string& path, const std::vector<std::string>& overrid
   loadConfig(std::vector<std::string>{path}, overrides, out);
 }
 
-void loadConfig(const std::vector<std::string>& paths, const std::vector<std::string>& overrides, LoadedConfig* out) {
+void composeConfigTree(const std::vector<std::string>& paths, const std::vector<std::string>& overrides,
+                       LoadedConfig* out) {
   if (paths.empty()) throw ConfigError("no configuration given: use --config FILE");
   out->source = ConfigSource{};
   out->source.files = paths;
@@ -467,8 +468,14 @@ void loadConfig(const std::vector<std::string>& paths, const std::vector<std::st
     const YAML::Node overlay = loadYamlFile(paths[i]);
     mergeOverlay(out->root, overlay, static_cast<int>(i), out->source);
   }
-  const std::string path = out->source.fileList();
   for (const std::string& o : overrides) applyOverride(out->root, o, out->source);
+  out->comedi_node = YAML::Node();
+  if (out->root["hal"] && out->root["hal"].IsMap()) out->comedi_node = out->root["hal"]["comedi"];
+}
+
+void loadConfig(const std::vector<std::string>& paths, const std::vector<std::string>& overrides, LoadedConfig* out) {
+  composeConfigTree(paths, overrides, out);
+  const std::string path = out->source.fileList();
 
   Config& cfg = out->config;
   {

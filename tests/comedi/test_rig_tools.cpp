@@ -78,7 +78,30 @@ TEST_F(RigToolsTest, ZeroWritesZeroVoltsToEveryAnalogueOutput) {
   EXPECT_EQ(daq.ao_writes[0], 1u);
   EXPECT_EQ(daq.ao_writes[1], 1u);
   ASSERT_EQ(lines.size(), 2u);
-  EXPECT_EQ(lines[0], "AO subdevice 1 channel 0: 0 V (code 2048)");
+  EXPECT_EQ(lines[0], "AO subdevice 1 channel 0: 0 V (code 2048, nominal)");  // no calibration file
+}
+
+// Issue 18: where a calibration exists, the zero is the calibrated one: the caldacs are set
+// from the file (hardware-calibrated E series), or the file's polynomial gives the code
+// (software-calibrated); before, the nominal code was written either way.
+TEST_F(RigToolsTest, ZeroWritesTheCalibratedZeroWhereACalibrationExists) {
+  fake::FakeDevice& daq = fake::addPci6025e();
+  daq.calibration_file_present = true;
+  std::vector<std::string> lines;
+  std::string error;
+  ASSERT_TRUE(zeroAllOutputs(settings(), &lines, &error)) << error;
+  EXPECT_EQ(daq.calibrations_applied, 2);  // both AO channels
+  EXPECT_EQ(lines[0], "AO subdevice 1 channel 0: 0 V (code 2048, calibrated)");
+  // Software-calibrated AO with 4 mV of offset in the file: the code that gives 0 V.
+  daq.subdevices[1].flags |= SDF_SOFT_CALIBRATED;
+  daq.softcal_ao.order = 1;
+  daq.softcal_ao.expansion_origin = -0.004;  // code = (v + 0.004) x 4095 / 20 + 0
+  daq.softcal_ao.coefficients[0] = 2047.5;
+  daq.softcal_ao.coefficients[1] = 4095.0 / 20.0;
+  lines.clear();
+  ASSERT_TRUE(zeroAllOutputs(settings(), &lines, &error)) << error;
+  EXPECT_EQ(daq.ao_code[0], 2048u);  // nearbyint(2047.5 + 0.004 x 204.75) = 2048
+  EXPECT_NE(lines[0].find("calibrated"), std::string::npos) << lines[0];
 }
 
 TEST_F(RigToolsTest, ZeroRefusesAnotherBoardAndSaysWhenARunningArmdHoldsTheOutputs) {

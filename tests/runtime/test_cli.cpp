@@ -558,6 +558,17 @@ TEST(CliRigTools, ZeroAndProbeNeedAConfigAndSayWhatTheyCannotDo) {
     const auto rig_zero = runArmdBinary("zero --config config/train.yaml");
     EXPECT_EQ(rig_zero.exit_code, 3) << rig_zero.output;
     EXPECT_NE(rig_zero.output.find("/dev/comedi0"), std::string::npos) << rig_zero.output;
+    // Issue 18: armd zero reads hal.comedi alone; an error elsewhere (before: exit 2, the
+    // outputs left as they were) does not keep it from the board.
+    for (const char* unrelated : {" --set params.save=/nonexistent/dir/p.yaml", " --set controller.bogus=1",
+                                  " --set run.rate_hz=-5"}) {
+      const auto z = runArmdBinary(std::string("zero --config config/train.yaml") + unrelated);
+      EXPECT_EQ(z.exit_code, 3) << unrelated << "\n" << z.output;
+      EXPECT_NE(z.output.find("/dev/comedi0"), std::string::npos) << z.output;
+    }
+    const auto bad_board = runArmdBinary("zero --config config/train.yaml --set hal.comedi.bogus=1");
+    EXPECT_EQ(bad_board.exit_code, 2) << bad_board.output;  // hal.comedi itself is still checked
+    EXPECT_NE(bad_board.output.find("hal.comedi.bogus: unknown key"), std::string::npos) << bad_board.output;
   }
 #endif
 }

@@ -154,6 +154,11 @@ struct LoadedConfig {
 // sections (`sim`), which backendSection() hands to the backend's own parser.
 // Throws ConfigError naming file, line and key.
 void loadConfig(const std::vector<std::string>& paths, const std::vector<std::string>& overrides, LoadedConfig* out);
+// Only the composition: the files merged and --set applied, nothing validated; comedi_node
+// set (armd zero reads hal.comedi alone, so that an unrelated error cannot keep it from
+// zeroing the outputs).
+void composeConfigTree(const std::vector<std::string>& paths, const std::vector<std::string>& overrides,
+                       LoadedConfig* out);
 void loadConfig(const std::string& path, const std::vector<std::string>& overrides, LoadedConfig* out);
 
 YamlSection simSection(LoadedConfig& loaded);
