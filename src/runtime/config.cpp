@@ -579,6 +579,21 @@ void loadConfig(const std::vector<std::string>& paths, const std::vector<std::st
     out->jr3_node = out->root["hal"]["jr3"];
   }
 
+  // On the real arm the deadline policy's limits are bounded by the period (issue 18): a
+  // wake-up 10 periods late, or late for 0.1 s in a row, is a stop whatever the file says.
+  if (!simulated) {
+    const YamlSection rt = top.section("realtime");
+    const double period_us = 1e6 / cfg.run.rate_hz;
+    if (cfg.realtime.hard_limit_us > 10.0 * period_us) {
+      rt.fail("hard_limit_us", "at most 10 periods (" + std::to_string(10.0 * period_us) +
+                                   " us at run.rate_hz) on hal.backend " + cfg.backend);
+    }
+    const double max_misses = std::floor(0.1 * cfg.run.rate_hz);
+    if (cfg.realtime.max_consecutive_misses > max_misses) {
+      rt.fail("max_consecutive_misses", "at most 0.1 s of cycles (" + std::to_string(static_cast<int>(max_misses)) +
+                                            " at run.rate_hz) on hal.backend " + cfg.backend);
+    }
+  }
   // What the rig-like tuning added, on the real arm only where a key says so (issue 17).
   const DitherSettings& dither = cfg.controller.dither;
   const bool dithers = dither.amplitude_nm.maxCoeff() > 0.0 || dither.hinge_fraction > 0.0;

@@ -223,6 +223,12 @@ TEST(ConfigComposition, HardwareGuardsForDitherReversalHoldAndRereads) {
   EXPECT_EQ(loadError({compliance}, {allow, "compliance.allow_estimator_reversal_hold=true"}), "");
   EXPECT_EQ(loadError({compliance}, {allow, "estimator.reversal_hold.enabled=false"}), "");
   EXPECT_EQ(loadError({compliance}, {allow, "compliance.source=sensor"}), "");
+  // The deadline limits on comedi: bounded by the period (before: no upper bound).
+  err = loadError({estimate}, {allow, "realtime.hard_limit_us=5000"});
+  EXPECT_NE(err.find("realtime.hard_limit_us: at most 10 periods"), std::string::npos) << err;
+  err = loadError({estimate}, {allow, "realtime.max_consecutive_misses=1000"});
+  EXPECT_NE(err.find("realtime.max_consecutive_misses: at most 0.1 s of cycles (300"), std::string::npos) << err;
+  EXPECT_EQ(loadError({estimate, sourcePath("config/plants/rig_like.yaml")}, {"realtime.hard_limit_us=5000"}), "");
   // Glitch re-reads: at most 4 per joint and cycle (16 was accepted before).
   EXPECT_EQ(loadError({estimate}, {allow, "state_estimation.glitch_max_rereads=4"}), "");
   err = loadError({estimate}, {allow, "state_estimation.glitch_max_rereads=5"});

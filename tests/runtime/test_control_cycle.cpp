@@ -368,6 +368,33 @@ TEST(OperatorCommands, RetrainThatWouldCrossASoftLimitIsRefusedAndCommandsWaitFo
 namespace armd {
 namespace {
 
+// Issue 18: the policy at the rig's own limits (config/train.yaml: 50 us, 10 in a row,
+// 1000 us), on the control cycle with the simulated arm's sample clock as the mocked clock
+// (whole periods of 333 us): a stall of 2 periods (0.67 ms late) is one miss, one of 4
+// periods (1.33 ms late) stops on the stalled sample.
+TEST(DeadlineSupervision, AtTheRigsOwnLimits) {
+  for (const double stall_s : {2.0 / 3000, 4.0 / 3000}) {
+    SimRig rig("config/sim_train.yaml",
+               {"trajectory.phases.1.duration_s=20", "realtime.deadline_tolerance_us=50",
+                "realtime.max_consecutive_misses=10", "realtime.hard_limit_us=1000",
+                "sim.faults=[{type: stall, time_s: 2, duration_s: " + std::to_string(stall_s) + "}]"});
+    CycleStatus status = CycleStatus::kRunning;
+    rig.runUntil(3.0, &status);
+    if (stall_s < 0.001) {
+      EXPECT_EQ(status, CycleStatus::kRunning);
+    } else {
+      EXPECT_EQ(status, CycleStatus::kSafetyStop);
+      EXPECT_TRUE(rig.cycle->stats().faults & kFaultDeadline);
+      EXPECT_NEAR(rig.hal->timeS(), 2.0, 0.002);
+      EXPECT_EQ(rig.hal->lastCommandVolts(), Vec2::Zero());
+    }
+  }
+  DeadlinePolicy policy;  // ten 60 us wake-ups in a row, the rig's count
+  policy.configure({50e-6, 1e-3, 10});
+  for (int i = 0; i < 9; ++i) EXPECT_EQ(policy.check(60e-6), DeadlineVerdict::kMiss);
+  EXPECT_EQ(policy.check(60e-6), DeadlineVerdict::kStopConsecutive);
+}
+
 TEST(DeadlinePolicy, MissesCountInARowAndTheHardLimitStopsAtOnce) {
   DeadlinePolicy policy;
   policy.configure({50e-6, 1e-3, 3});
