@@ -4,6 +4,8 @@
 
 #include <spdlog/spdlog.h>
 #include <stdlib.h>
+#include <grp.h>
+#include <sched.h>
 #include <sys/stat.h>
 #include <yaml-cpp/yaml.h>
 
@@ -84,6 +86,43 @@ void checkParamsSave(const RunContext& ctx) {
   }
 }
 
+// What the real-time thread and the command socket will need, checked now (issue 18: these
+// failed after the start with exit 3 and partial outputs): the CPU exists for this
+// process, the socket's directory exists and is writable, its group exists, and nothing but
+// a stale socket sits at its path.
+void checkRealtimeSetup(const RunContext& ctx) {
+  const Config& cfg = ctx.loaded.config;
+  if (!cfg.realtime_clock) return;
+  const RealtimeSettings& rt = cfg.realtime;
+  const std::string where = ctx.loaded.source.fileOf("realtime");
+  if (rt.cpu >= 0) {
+    cpu_set_t allowed;
+    CPU_ZERO(&allowed);
+    if (::sched_getaffinity(0, sizeof allowed, &allowed) == 0 && (rt.cpu >= CPU_SETSIZE || !CPU_ISSET(rt.cpu, &allowed))) {
+      throw ConfigError(where + ": realtime.cpu: CPU " + std::to_string(rt.cpu) + " is not online or not allowed for "
+                        "this process (" + std::to_string(CPU_COUNT(&allowed)) + " allowed); isolcpus and taskset "
+                        "must leave it to armd");
+    }
+  }
+  if (rt.socket_path.empty()) return;
+  const std::string& path = rt.socket_path;
+  const auto slash = path.rfind('/');
+  const std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
+  struct stat st;
+  if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
+    throw ConfigError(where + ": realtime.socket: directory '" + dir + "' does not exist");
+  }
+  if (::access(dir.c_str(), W_OK | X_OK) != 0) {
+    throw ConfigError(where + ": realtime.socket: directory '" + dir + "' is not writable");
+  }
+  if (::lstat(path.c_str(), &st) == 0 && !S_ISSOCK(st.st_mode)) {
+    throw ConfigError(where + ": realtime.socket: '" + path + "' exists and is not a socket");
+  }
+  if (!rt.socket_group.empty() && ::getgrnam(rt.socket_group.c_str()) == nullptr) {
+    throw ConfigError(where + ": realtime.socket_group: no group '" + rt.socket_group + "'");
+  }
+}
+
 // Everything that can be rejected before anything is written or moved. Throws ConfigError.
 void prepare(const CliOptions& options, RunContext* ctx) {
   if (options.config_paths.empty()) throw ConfigError("no configuration given: use --config FILE");
@@ -121,6 +160,7 @@ void prepare(const CliOptions& options, RunContext* ctx) {
   ctx->replace_outputs = options.replace_outputs;
   ctx->loaded.source.effective["run"]["log_dir"] = ctx->log_dir;
   checkParamsSave(*ctx);
+  checkRealtimeSetup(*ctx);
 }
 
 // What the CSV files of this run will take on disk, for the free-space check before motion:

@@ -52,8 +52,9 @@ void readArm(const YamlSection& s, ArmSettings* arm) {
   arm->soft_limit_rad = s.vec2("soft_limit_rad", arm->soft_limit_rad, Range::positive());
   arm->counter_bits = s.integer("counter_bits", arm->counter_bits, Range::between(8, 32));
   for (int j = 0; j < kJoints; ++j) {
-    if (std::abs(arm->home_position_rad[j]) >= arm->soft_limit_rad[j]) {
-      s.fail("home_position_rad", "joint " + std::to_string(j + 1) + " is beyond arm.soft_limit_rad");
+    if (std::abs(arm->home_position_rad[j]) > arm->soft_limit_rad[j] - kSoftLimitMarginRad) {
+      s.fail("home_position_rad", "joint " + std::to_string(j + 1) +
+                                      " is within 0.01 rad of (or beyond) arm.soft_limit_rad: noise alone would stop it");
     }
   }
   s.finish();
@@ -192,8 +193,8 @@ void readTrajectory(const YamlSection& s, Config* cfg) {
       const bool present = std::string(key) == "target_rad" ? p.has_target : p.has_origin;
       const Vec2& v = std::string(key) == "target_rad" ? p.target_rad : p.origin_rad;
       for (int j = 0; present && j < kJoints; ++j) {
-        if (std::abs(v[j]) >= cfg->arm.soft_limit_rad[j]) {
-          ps.fail(key, "joint " + std::to_string(j + 1) + " is beyond arm.soft_limit_rad");
+        if (std::abs(v[j]) > cfg->arm.soft_limit_rad[j] - kSoftLimitMarginRad) {
+          ps.fail(key, "joint " + std::to_string(j + 1) + " is within 0.01 rad of (or beyond) arm.soft_limit_rad");
         }
       }
     }

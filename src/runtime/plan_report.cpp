@@ -67,8 +67,9 @@ PlanReport analyzePlan(const Config& config) {
           accel = std::max(accel, std::abs(d.ddq[j]));
         }
         const std::string where = "phase " + std::to_string(i) + " (" + config.phase_names[i] + "): ";
-        if (std::max(std::abs(lo), std::abs(hi)) >= config.arm.soft_limit_rad[j]) {
-          report.errors.push_back(where + fmt("joint %.0f reaches %.3f rad, beyond its soft limit %.3f rad", j + 1.0,
+        if (std::max(std::abs(lo), std::abs(hi)) > config.arm.soft_limit_rad[j] - kSoftLimitMarginRad) {
+          report.errors.push_back(where + fmt("joint %.0f reaches %.3f rad, within 0.01 rad of (or beyond) its soft "
+                                              "limit %.3f rad", j + 1.0,
                                               std::abs(lo) > std::abs(hi) ? lo : hi, config.arm.soft_limit_rad[j]));
         }
         if (speed > config.safety.max_speed_rad_s || accel > config.safety.max_accel_rad_s2) {

@@ -665,7 +665,7 @@ namespace {
 TEST(Cli, PlansThatWouldJumpOrLeaveTheLimitsAreRejected) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"--set trajectory.phases.2.target_rad=[-0.5,-3.14159]", "holds a target away from where the previous phase ends"},
-      {"--set 'trajectory.phases.1.joint1=[{amplitude_rad: 2.0, frequency_hz: 0.1}]'", "beyond its soft limit"},
+      {"--set 'trajectory.phases.1.joint1=[{amplitude_rad: 2.0, frequency_hz: 0.1}]'", "within 0.01 rad of (or beyond) its soft limit"},
       {"--set 'trajectory.phases.1.joint2=[{amplitude_rad: 0.5, frequency_hz: 2.0}]'", "beyond safety.max_speed_rad_s"},
       {"--set trajectory.phases.1.duration_s=601", "ends with desired velocity"},
   };

@@ -201,7 +201,7 @@ TEST(Config, TargetsBeyondTheSoftLimitsAreRejected) {
   const std::string err = loadError(
       dir, editedConfig("config/sim_train.yaml", "      target_rad: [-1.1, -3.141592653589793]\n      settle_s: 0.5",
                         "      target_rad: [-1.4, -3.141592653589793]\n      settle_s: 0.5"));
-  EXPECT_NE(err.find("trajectory.phases.0.target_rad: joint 1 is beyond arm.soft_limit_rad"), std::string::npos)
+  EXPECT_NE(err.find("trajectory.phases.0.target_rad: joint 1 is within 0.01 rad of (or beyond) arm.soft_limit_rad"), std::string::npos)
       << err;
 }
 
@@ -215,7 +215,15 @@ TEST(Config, DuplicateKeysEmptyOverridesAndHeldJointTermsAreRejected) {
   err = loadError(dir, test::readFile(sourcePath("config/sim_train.yaml")), {"run.dof=pitch"});
   EXPECT_NE(err.find("trajectory.phases.1.joint2: run.dof is pitch"), std::string::npos) << err;
   err = loadError(dir, test::readFile(sourcePath("config/sim_train.yaml")), {"arm.home_position_rad=[1.4, -3.1]"});
-  EXPECT_NE(err.find("arm.home_position_rad: joint 1 is beyond arm.soft_limit_rad"), std::string::npos) << err;
+  EXPECT_NE(err.find("arm.home_position_rad: joint 1 is within 0.01 rad of (or beyond) arm.soft_limit_rad"),
+            std::string::npos)
+      << err;
+  // Issue 18: a soft limit with no margin (before: accepted, then exit 4 at 0.015 s).
+  err = loadError(dir, test::readFile(sourcePath("config/sim_train.yaml")),
+                  {"arm.soft_limit_rad=[1.105, 15.707963267948966]"});
+  EXPECT_NE(err.find("arm.home_position_rad: joint 1 is within 0.01 rad of (or beyond) arm.soft_limit_rad"),
+            std::string::npos)
+      << err;
   err = loadError(dir, test::readFile(sourcePath("config/sim_train.yaml")),
                   {"excitation.significant_parameters=[1, 1]"});
   EXPECT_NE(err.find("a parameter is listed twice"), std::string::npos) << err;

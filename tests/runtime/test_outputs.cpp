@@ -354,6 +354,22 @@ TEST(CliOutputs, LateFailuresAreFoundByCheck) {
     }
   }
   EXPECT_FALSE(exists(dir / "run"));
+  // The real-time set-up (before: exit 3 after the start, with partial outputs).
+  writeFile(dir / "not_a_socket", "x");
+  const std::string rt = "--config config/sim_realtime.yaml";
+  const std::vector<std::pair<std::string, std::string>> setup = {
+      {rt + " --set realtime.cpu=1000", "realtime.cpu: CPU 1000 is not online or not allowed for this process"},
+      {rt + " --set realtime.socket=" + dir / "no/such/dir/armd.sock", "realtime.socket: directory '" + dir / "no/such/dir" + "' does not exist"},
+      {rt + " --set realtime.socket=" + dir / "not_a_socket", "exists and is not a socket"},
+      {rt + " --set realtime.socket=" + dir / "a.sock" + " --set realtime.socket_group=no_such_group_armd",
+       "realtime.socket_group: no group 'no_such_group_armd'"},
+  };
+  for (const auto& [args, message] : setup) {
+    const auto r = runArmdBinary(args + " --check --log-dir " + dir / "run");
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << r.output;
+  }
+  EXPECT_FALSE(exists(dir / "run"));
   // Bounded by an experiment, the same hold runs.
   EXPECT_EQ(runArmdBinary(rig + " --set run.max_duration_s=10 --check").exit_code, 0);
   // A force CSV cell in hex (strtod took 0x10 as 16 N).

@@ -20,6 +20,9 @@
 namespace armd {
 
 constexpr int kConfigSchemaVersion = 1;
+// Nothing planned (home, targets, trajectory extremes) may come closer to a soft limit than
+// this: noise or the first cycles' tracking error would stop the arm at once (issue 18).
+constexpr double kSoftLimitMarginRad = 0.01;
 
 struct RunSettings {
   std::string name = "armd";
