@@ -289,19 +289,19 @@ int execute(RunContext& ctx) {
   struct ClearEmergency {
     ~ClearEmergency() { setEmergencyHal(nullptr); }
   } clear_emergency;
-  LogDirectory dir;
-  if (!dir.open(ctx.log_dir, cfg.run.replace_outputs || ctx.replace_outputs, expectedLogBytes(cfg, ctx.plan), &error)) {
-    throw ConfigError(error);
-  }
-  for (const std::string& what : dir.replaced()) spdlog::info("--replace: {} in {}", what, ctx.log_dir);
-  writeEffectiveConfig(ctx, dir);
-
+  // The cycle is configured before the log directory is touched: a refusal writes nothing.
   LogQueues queues;
   ControlCycle cycle(cfg, *hal, queues.control, queues.params);
   cycle.setEstimateLog(&queues.estimates);
   cycle.setComplianceLog(&queues.compliance);
   if (!cycle.configure(&error)) throw ConfigError(cfg.source_file + ": " + error);
   if (ctx.has_learned) applyLearnedParams(ctx.learned, cfg.params.load, &cycle.controller());
+  LogDirectory dir;
+  if (!dir.open(ctx.log_dir, cfg.run.replace_outputs || ctx.replace_outputs, expectedLogBytes(cfg, ctx.plan), &error)) {
+    throw ConfigError(error);
+  }
+  for (const std::string& what : dir.replaced()) spdlog::info("--replace: {} in {}", what, ctx.log_dir);
+  writeEffectiveConfig(ctx, dir);
   LogDrain logs(dir, cfg, queues);
 
   // Run.

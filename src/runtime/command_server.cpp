@@ -101,7 +101,10 @@ bool CommandServer::open(const std::string& path, int mode, const std::string& g
 }
 
 void CommandServer::closeClient(Client& c) {
-  if (c.fd >= 0) ::close(c.fd);
+  if (c.fd >= 0) {
+    ::close(c.fd);
+    accept_paused_until_ = {};  // a descriptor is free again: accept at once
+  }
   c.fd = -1;
 }
 
@@ -122,7 +125,15 @@ void CommandServer::flushClient(Client& c) {
 void CommandServer::acceptClients(Clock::time_point now) {
   for (;;) {
     const int fd = ::accept4(fd_, nullptr, nullptr, SOCK_CLOEXEC | SOCK_NONBLOCK);
-    if (fd < 0) return;  // EAGAIN: none waiting (or a transient error; the next poll retries)
+    if (fd < 0) {
+      // Out of descriptors (issue 18): the connection stays queued and the socket readable,
+      // so polling it again at once would spin. Back off; a slot that frees is used then.
+      if (errno == EMFILE || errno == ENFILE || errno == ENOBUFS || errno == ENOMEM) {
+        accept_paused_until_ = now + std::chrono::milliseconds(kAcceptBackoffMs);
+        ++accept_backoffs_;
+      }
+      return;  // EAGAIN: none waiting (or a transient error; the next poll retries)
+    }
     if (static_cast<int>(clients_.size()) >= kMaxClients) {
       // Make room: the connection idle the longest goes (a backlog of idle connections must
       // not lock the operator out).
@@ -184,10 +195,12 @@ void CommandServer::serveOnce(int timeout_ms, const Handler& handler) {
                                                     : c.last_activity + std::chrono::milliseconds(kIdleTimeoutMs);
     if (deadline < wake) wake = deadline;
   }
+  const bool accepting = Clock::now() >= accept_paused_until_;
+  if (!accepting && accept_paused_until_ < wake) wake = accept_paused_until_;
   const auto wait_ms = std::chrono::duration_cast<std::chrono::milliseconds>(wake - Clock::now()).count();
   std::vector<pollfd> fds;
   fds.reserve(clients_.size() + 1);
-  fds.push_back({fd_, POLLIN, 0});
+  fds.push_back({fd_, static_cast<short>(accepting ? POLLIN : 0), 0});
   for (const Client& c : clients_) {
     short events = c.closing ? 0 : POLLIN;
     if (!c.out.empty()) events |= POLLOUT;

@@ -1,6 +1,8 @@
 // The command socket (issue 11): several clients at once, deadlines, bounded and pipelined
 // lines, a partial line never executed, and a client that times out.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <sys/resource.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
@@ -192,6 +194,70 @@ TEST(CommandServer, AnOverlongLineIsRefusedAndTheConnectionClosed) {
   ::close(fd);
   EXPECT_EQ(answer, "error: request longer than 256 bytes; not executed\n");
   EXPECT_TRUE(rig.lines().empty());
+}
+
+// Issue 18: out of descriptors (ulimit -n low, 40 clients), accept fails with EMFILE while
+// the connections stay queued; the server backs off instead of spinning, and answers a
+// status within 1 s once a slot frees (before: a busy loop at 100 % CPU, no reply).
+TEST(CommandServer, OutOfDescriptorsBacksOffAndAnswersOnceASlotFrees) {
+  TempDir dir;
+  const std::string sock = dir / "s.sock";
+  int report[2];
+  ASSERT_EQ(::pipe(report), 0);
+  const pid_t child = fork();
+  if (child == 0) {
+    ::close(report[0]);
+    CommandServer server;
+    std::string error;
+    if (!server.open(sock, 0600, "", &error)) _exit(10);
+    const int highest = ::dup(0);  // the lowest free descriptor now
+    ::close(highest);
+    const rlimit few{static_cast<rlim_t>(highest + 4), static_cast<rlim_t>(highest + 4)};
+    if (::setrlimit(RLIMIT_NOFILE, &few) != 0) _exit(11);
+    const auto cpu = [] {
+      rusage u{};
+      ::getrusage(RUSAGE_SELF, &u);
+      return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+    };
+    const auto start = std::chrono::steady_clock::now();
+    double cpu_at_1s = -1.0, cpu_at_2s = -1.0;
+    while (std::chrono::steady_clock::now() - start < 4s) {
+      server.serveOnce(20, [](const std::string& line) { return "ok " + line; });
+      const auto t = std::chrono::steady_clock::now() - start;
+      if (cpu_at_1s < 0.0 && t >= 1s) cpu_at_1s = cpu();
+      if (cpu_at_2s < 0.0 && t >= 2s) cpu_at_2s = cpu();
+    }
+    const double busy[2] = {cpu_at_2s - cpu_at_1s, static_cast<double>(server.acceptBackoffs())};
+    if (::write(report[1], busy, sizeof busy) != sizeof busy) _exit(12);
+    _exit(0);
+  }
+  ::close(report[1]);
+  std::this_thread::sleep_for(200ms);
+  std::vector<int> clients;
+  for (int i = 0; i < 40; ++i) clients.push_back(connectTo(sock));  // idle: they never send
+  std::this_thread::sleep_for(1500ms);  // 1 s .. 2 s of the child: the starved server
+  for (int fd : clients) {
+    if (fd >= 0) ::close(fd);  // the slots free
+  }
+  const auto asked = std::chrono::steady_clock::now();
+  std::string reply, error;
+  bool answered = false;
+  while (!answered && std::chrono::steady_clock::now() - asked < 1s) {
+    answered = sendCommand(sock, "status", &reply, &error, 500) && reply == "ok status";
+  }
+  const double waited_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - asked).count();
+  double busy[2] = {-1.0, -1.0};
+  EXPECT_EQ(::read(report[0], busy, sizeof busy), static_cast<ssize_t>(sizeof busy));
+  ::close(report[0]);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
+  EXPECT_TRUE(answered) << error;
+  EXPECT_LT(waited_s, 1.0);
+  EXPECT_GT(busy[1], 0.0) << "the server never ran out of descriptors: the test proves nothing";
+  EXPECT_LT(busy[0], 0.2) << "CPU seconds in one second of starvation";
+  std::printf("out of descriptors: %.3f CPU s in 1 s, %.0f back-offs; status answered %.0f ms after a slot freed\n",
+              busy[0], busy[1], 1000.0 * waited_s);
 }
 
 TEST(CommandServer, TwoHundredConcurrentRequestsAreEachAnswered) {

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <chrono>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -24,6 +25,7 @@ namespace armd {
 
 inline constexpr std::size_t kMaxCommandLine = 256;
 inline constexpr int kMaxClients = 16;
+inline constexpr int kAcceptBackoffMs = 100;  // accept paused this long when out of descriptors
 inline constexpr int kLineDeadlineMs = 2000;
 inline constexpr int kIdleTimeoutMs = 5000;
 inline constexpr std::size_t kMaxPendingReply = 64 * 1024;
@@ -72,6 +74,13 @@ class CommandServer {
     bool closing = false;      // send what is in `out`, then close
   };
   void acceptClients(Clock::time_point now);
+  Clock::time_point accept_paused_until_{};
+  std::uint64_t accept_backoffs_ = 0;
+
+ public:
+  std::uint64_t acceptBackoffs() const { return accept_backoffs_; }  // out-of-descriptor pauses so far
+
+ private:
   void readClient(Client& c, const Handler& handler, Clock::time_point now);
   void flushClient(Client& c);
   void closeClient(Client& c);
