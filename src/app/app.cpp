@@ -328,7 +328,8 @@ int execute(RunContext& ctx) {
   if (verdict.exit_code == kExitHardware || verdict.exit_code == kExitSafety) {
     // The flight recorder: the last cycles before the fault, every one of them.
     std::string ring_error;
-    if (dir.writeAtomic("fault_ring.csv", flightRecorderCsv(cycle.flightRecorder()), &ring_error)) {
+    if (dir.writeReserved(ReserveSlot::kFaultRing, "fault_ring.csv", flightRecorderCsv(cycle.flightRecorder()),
+                          &ring_error)) {
       spdlog::warn("the last {} cycles before the stop written to {}/fault_ring.csv", cycle.flightRecorder().size(),
                    dir.path());
     } else {

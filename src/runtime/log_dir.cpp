@@ -155,8 +155,9 @@ bool matchesManifest(int dir_fd, const std::string& name, const std::vector<LogD
 }  // namespace
 
 std::uint64_t LogDirectory::reserveBytes(ReserveSlot slot) {
-  // Learned parameters: 9 + 2 x 201 numbers of 25 characters is ~10 kB; a summary ~10 kB.
-  return slot == ReserveSlot::kLearnedParams ? 256u << 10 : 256u << 10;
+  // Learned parameters: 9 + 2 x 201 numbers of 25 characters is ~10 kB; a summary ~10 kB;
+  // the flight recorder's 2 s at 3 kHz ~0.9 MB (issue 18: a full disk is when it matters).
+  return slot == ReserveSlot::kFaultRing ? 2u << 20 : 256u << 10;
 }
 
 LogDirectory::~LogDirectory() {
@@ -352,21 +353,23 @@ bool LogDirectory::open(const std::string& path, bool replace, std::uint64_t exp
   owns_manifest_ = true;  // the earlier run's manifest is read and its files dealt with
   if (!writeManifestLocked(error)) return false;
 
-  const std::uint64_t reserve = reserveBytes(ReserveSlot::kLearnedParams) + reserveBytes(ReserveSlot::kSummary);
+  const std::uint64_t reserve = reserveBytes(ReserveSlot::kLearnedParams) + reserveBytes(ReserveSlot::kSummary) +
+                                reserveBytes(ReserveSlot::kFaultRing);
   const std::uint64_t free_bytes = freeBytes();
   if (free_bytes < expected_log_bytes + reserve) {
     char msg[256];
     std::snprintf(msg, sizeof msg,
                   ": %.1f MiB free, the run needs about %.1f MiB (logs %.1f MiB, %.1f MiB reserved for the learned "
-                  "parameters and summary); free space, lower run.control_log_rate_hz or choose another --log-dir",
+                  "parameters, summary and flight recorder); free space, lower run.control_log_rate_hz or choose "
+                  "another --log-dir",
                   free_bytes / 1048576.0, (expected_log_bytes + reserve) / 1048576.0, expected_log_bytes / 1048576.0,
                   reserve / 1048576.0);
     *error = path + msg;
     return false;
   }
   const std::string me = std::to_string(::getpid());
-  const char* slot_names[2] = {"learned_params", "summary"};
-  for (int s = 0; s < 2; ++s) {
+  const char* slot_names[kReserveSlots] = {"learned_params", "summary", "fault_ring"};
+  for (int s = 0; s < kReserveSlots; ++s) {
     Reserve& r = reserves_[s];
     r.temp_name = std::string(kReservePrefix) + slot_names[s] + "." + me;
     r.fd = ::openat(dir_fd_, r.temp_name.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);

@@ -38,7 +38,8 @@ inline constexpr const char* kOutputNames[] = {"control.csv",         "params.cs
 inline constexpr const char* kManifestName = ".armd-manifest";
 inline constexpr const char* kPreviousDir = "previous";  // the earlier learned parameters
 
-enum class ReserveSlot { kLearnedParams, kSummary };
+enum class ReserveSlot { kLearnedParams, kSummary, kFaultRing };
+inline constexpr int kReserveSlots = 3;
 
 class LogDirectory {
  public:
@@ -91,7 +92,7 @@ class LogDirectory {
 
   std::string path_;
   int dir_fd_ = -1;
-  Reserve reserves_[2];
+  Reserve reserves_[kReserveSlots];
   std::vector<Entry> manifest_;
   bool owns_manifest_ = false;  // open() got past the earlier run's files: the manifest is ours
   std::vector<std::string> replaced_;
