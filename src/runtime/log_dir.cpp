@@ -157,7 +157,8 @@ bool matchesManifest(int dir_fd, const std::string& name, const std::vector<LogD
 std::uint64_t LogDirectory::reserveBytes(ReserveSlot slot) {
   // Learned parameters: 9 + 2 x 201 numbers of 25 characters is ~10 kB; a summary ~10 kB;
   // the flight recorder's 2 s at 3 kHz ~0.9 MB (issue 18: a full disk is when it matters).
-  return slot == ReserveSlot::kFaultRing ? 2u << 20 : 256u << 10;
+  // (at higher rates the file grows past its reservation, which then only covers 3 kHz).
+  return slot == ReserveSlot::kFaultRing ? 1u << 20 : 256u << 10;
 }
 
 LogDirectory::~LogDirectory() {

@@ -438,7 +438,7 @@ TEST(CliOutputs, BadLogDirectoriesExitTwoWithTheirName) {
 TEST(CliOutputs, AWriteFailureMidRunKeepsControlAndTheLearnedParameters) {
   TempDir dir;
   const pid_t pid = test::startArmd(kShortTraining + " --set run.max_duration_s=60 --log-dir " + dir / "run",
-                                    dir / "out.txt", "ulimit -f 1024;");
+                                    dir / "out.txt", "ulimit -f 4096;");
   EXPECT_EQ(test::exitCodeOf(pid), 5) << readFile(dir / "out.txt");
   const std::string out = readFile(dir / "out.txt");
   EXPECT_NE(out.find("control.csv: write failed: File too large; control.csv stops here, control goes on"),
