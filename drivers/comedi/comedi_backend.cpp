@@ -57,6 +57,7 @@ HalResult ComediBackend::read(RawInputs& in) noexcept {
   if (outputsBlocked()) {  // the fatal handler zeroed: never put a command back, no heartbeat
     for (int i = 0; i < kJoints; ++i) ao_data_[i] = zero_code_[i];
     heartbeat_level_ = 0;
+    acknowledgeBlockedOutputs();
   } else {
     heartbeat_level_ ^= heartbeat_data_[0];
   }
@@ -103,6 +104,7 @@ HalResult ComediBackend::write(const Vec2& volts) noexcept {
   HalResult result = HalResult::success();
   if (outputsBlocked()) {
     for (int i = 0; i < kJoints; ++i) ao_data_[i] = zero_code_[i];
+    acknowledgeBlockedOutputs();
     return result;
   }
   for (int i = 0; i < kJoints; ++i) {

@@ -23,15 +23,13 @@ extern "C" void onStopSignal(int sig) { g_signal = sig; }
 // The flag first: a control thread still between computing and writing its command then
 // writes zero too (hal.hpp), whatever this handler interrupted.
 extern "C" void onFatalSignal(int sig) {
-  blockOutputs();
-  if (Hal* hal = g_emergency_hal) hal->writeZero();  // best effort: the outputs must not stay on
+  emergencyZero(g_emergency_hal);  // best effort: the outputs must not stay on, nor come back
   std::signal(sig, SIG_DFL);
   std::raise(sig);
 }
 
 void onTerminate() {
-  blockOutputs();
-  if (Hal* hal = g_emergency_hal) hal->writeZero();
+  emergencyZero(g_emergency_hal);
   std::abort();
 }
 

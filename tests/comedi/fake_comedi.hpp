@@ -152,6 +152,10 @@ FakeJr3Module& jr3Module();
 double virtualTimeS();
 void setVirtualTimeS(double t_s);
 void setSleepHook(void (*hook)(double t_s));  // called after every sleep with the new time (nullptr: none)
+// Called at the start of every comedi_do_insnlist, before any instruction is carried out
+// (nullptr: none): a test can stop the control thread there, after its checks.
+void setInsnlistHook(void (*hook)());
+void (*insnlistHook())();
 SystemCalls fakeSystemCalls();  // fake /dev/jr3 and the virtual clock; sleep advances it
 
 }  // namespace armd::comedi::fake

@@ -1,5 +1,6 @@
 // The comedilib double (see fake_comedi.hpp). Exactly the functions the rig backend and
 // --check call, with the C linkage of comedilib.h.
+#include <vector>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -429,11 +430,33 @@ int comedi_find_range(comedi_t* it, unsigned int s, unsigned int chan, unsigned 
 }
 
 int comedi_do_insnlist(comedi_t* it, comedi_insnlist* il) {
+  // As the kernel does (copy_from_user at the ioctl's entry): the list's data is copied
+  // first, then carried out, then the results copied back. The hook runs in between, where
+  // a change to the caller's buffers no longer reaches this list. Fixed buffers: the
+  // no-allocation tests run through here.
+  constexpr unsigned kMaxInsns = 64, kMaxData = 64;
+  static thread_local lsampl_t data[kMaxInsns][kMaxData];
+  static thread_local comedi_insn insns[kMaxInsns];
+  bool copied = il->n_insns <= kMaxInsns;
+  for (unsigned i = 0; copied && i < il->n_insns; ++i) copied = il->insns[i].n <= kMaxData;
+  for (unsigned i = 0; copied && i < il->n_insns; ++i) {
+    insns[i] = il->insns[i];
+    std::copy(il->insns[i].data, il->insns[i].data + il->insns[i].n, data[i]);
+    insns[i].data = data[i];
+  }
+  if (void (*hook)() = armd::comedi::fake::insnlistHook()) hook();
+  struct CopyBack {
+    comedi_insnlist* il;
+    bool copied;
+    ~CopyBack() {
+      for (unsigned i = 0; copied && i < il->n_insns; ++i) std::copy(data[i], data[i] + il->insns[i].n, il->insns[i].data);
+    }
+  } copy_back{il, copied};
   FakeDevice& d = *it->device;
   const std::uint64_t call = d.insnlists;  // this list's index while it runs
   int result = static_cast<int>(il->n_insns);
   for (unsigned i = 0; i < il->n_insns && result >= 0; ++i) {
-    const comedi_insn& insn = il->insns[i];
+    const comedi_insn& insn = copied ? insns[i] : il->insns[i];
     for (armd::comedi::fake::InjectedFault& f : d.faults) {
       if (f.count == 0 || call < f.from_list) continue;
       const bool hit =

@@ -1,4 +1,5 @@
 // The fake system calls: the jr3pci-linux module behind /dev/jr3 and the virtual clock.
+#include <atomic>
 #include <sys/ioctl.h>
 
 #include <cerrno>
@@ -117,6 +118,11 @@ FakeJr3Module& jr3Module() {
 double virtualTimeS() { return g_time_s; }
 void setVirtualTimeS(double t_s) { g_time_s = t_s; }
 void setSleepHook(void (*hook)(double t_s)) { g_sleep_hook = hook; }
+namespace {
+std::atomic<void (*)()> g_insnlist_hook{nullptr};
+}  // namespace
+void setInsnlistHook(void (*hook)()) { g_insnlist_hook = hook; }
+void (*insnlistHook())() { return g_insnlist_hook.load(); }
 
 SystemCalls fakeSystemCalls() {
   SystemCalls s;

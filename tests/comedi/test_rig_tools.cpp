@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <chrono>
+#include <thread>
+#include <atomic>
 #include <memory>
 
 #include "comedi/rig_tools.hpp"
@@ -193,6 +196,46 @@ struct HandMotion {
     }
   }
 };
+
+// Issue 18: the control thread stopped between its check of outputsBlocked() and its
+// instruction list (the double's insnlist hook) while the fatal handler zeroes. Its stored
+// command goes out after that zero; the handler's wait for the acknowledgement (none comes:
+// the thread never runs another cycle) and its second zero put the outputs back at 0 V.
+// Before: one zero, and the stale 2 V stayed.
+std::atomic<int> g_hook_state{0};  // 1: the control thread is held in the hook; 2: let it go
+void holdInTheInsnlist() {
+  int expected = 0;
+  if (!g_hook_state.compare_exchange_strong(expected, 1)) return;  // only the first list
+  while (g_hook_state.load() != 2) std::this_thread::yield();
+}
+
+TEST_F(RigToolsTest, AStoredCommandThatGoesOutAfterTheFatalZeroIsZeroedAgain) {
+  EXPECT_EXIT(
+      {
+        fake::FakeDevice& daq = fake::addPci6025e();
+        std::string error;
+        auto backend = openComediBackend(settings(), fake::fakeSystemCalls(), &error);
+        if (!backend) std::exit(2);
+        backend->write(Vec2(2.0, -2.0));  // the command of this cycle, stored for the next list
+        fake::setInsnlistHook(holdInTheInsnlist);
+        std::thread control([&] {
+          RawInputs in;
+          backend->read(in);  // checked outputsBlocked() (false), then held: then the stale list
+        });
+        while (g_hook_state.load() != 1) std::this_thread::yield();
+        std::thread handler([&] { emergencyZero(backend.get(), 0.02); });
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));  // the first zero is out
+        const bool zero_first = daq.ao_code[0] == daq.zeroCode();
+        g_hook_state = 2;
+        control.join();  // its list wrote the stale command after the zero
+        const bool stale = daq.ao_code[0] != daq.zeroCode();
+        handler.join();
+        fake::setInsnlistHook(nullptr);
+        const bool ok = zero_first && stale && daq.ao_code[0] == daq.zeroCode() && daq.ao_code[1] == daq.zeroCode();
+        std::exit(ok ? 0 : 10 + (zero_first ? 1 : 0) + (stale ? 2 : 0) + (daq.ao_code[0] == daq.zeroCode() ? 4 : 0));
+      },
+      ::testing::ExitedWithCode(0), "");
+}
 
 TEST_F(RigToolsTest, ProbeFindsDirectionAndCountsPerRadianPlausibleOnAGoodRig) {
   fake::FakeDevice& daq = fake::addPci6025e();

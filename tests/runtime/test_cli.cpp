@@ -597,7 +597,17 @@ namespace {
 TEST(CliRig, WithoutTheHardwareTrainExitsThreeNamingTheDeviceAndWritesNothing) {
   TempDir dir;
   const auto t0 = std::chrono::steady_clock::now();
-  const auto r = runArmdBinary("--config config/train.yaml --log-dir " + dir / "run");
+  // The socket's directory /run/armd is made by tools/armd.service (RuntimeDirectory=);
+  // without it the run is refused first, by --check too (issue 18): exit 2, naming it.
+  const bool have_run_dir = exists("/run/armd");
+  if (!have_run_dir) {
+    const auto no_dir = runArmdBinary("--config config/train.yaml --check");
+    EXPECT_EQ(no_dir.exit_code, 2) << no_dir.output;
+    EXPECT_NE(no_dir.output.find("realtime.socket: directory '/run/armd' does not exist"), std::string::npos)
+        << no_dir.output;
+  }
+  const std::string no_socket = have_run_dir ? "" : " --set 'realtime.socket=\"\"'";
+  const auto r = runArmdBinary("--config config/train.yaml" + no_socket + " --log-dir " + dir / "run");
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(r.exit_code, 3) << r.output;
   EXPECT_LT(seconds, 1.0);

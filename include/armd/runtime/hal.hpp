@@ -7,6 +7,8 @@
 // message is a string literal (no allocation).
 #pragma once
 
+#include <time.h>
+
 #include <array>
 #include <atomic>
 #include <cstddef>
@@ -41,11 +43,25 @@ static_assert(std::atomic<bool>::is_always_lock_free);
 inline void blockOutputs() noexcept { g_outputs_blocked.store(true, std::memory_order_seq_cst); }
 inline bool outputsBlocked() noexcept { return g_outputs_blocked.load(std::memory_order_seq_cst); }
 
+// A backend that finds the outputs blocked at the start of a read or write says so here:
+// from then on nothing it stored before the block can still go out (issue 18).
+inline std::atomic<bool> g_outputs_block_seen{false};
+inline void acknowledgeBlockedOutputs() noexcept { g_outputs_block_seen.store(true, std::memory_order_seq_cst); }
+inline bool blockedOutputsAcknowledged() noexcept { return g_outputs_block_seen.load(std::memory_order_seq_cst); }
+
 // An alternate signal stack for the calling thread (sigaltstack), so that a fatal-signal
 // handler installed with SA_ONSTACK can run after a stack overflow. Returns false if the
 // kernel refused it.
 constexpr std::size_t kSignalStackBytes = 64 * 1024;
 bool useAlternateSignalStack(void* buffer, std::size_t bytes) noexcept;
+
+class Hal;
+
+// The fatal handler's zero (async-signal-safe): block the outputs, write zero, then wait up
+// to wait_s for the control thread to acknowledge the block, and write zero again. A control
+// thread stopped between its check of outputsBlocked() and its write puts its stored command
+// out after the first zero; the second one follows it (issue 18).
+void emergencyZero(Hal* hal, double wait_s = 0.02) noexcept;
 
 class Hal {
  public:
@@ -71,5 +87,17 @@ class Hal {
   // Simulation ground truth of the world-frame external force on the end effector [N].
   virtual bool trueExternalForce(Vec3& /*f_n*/) const noexcept { return false; }
 };
+
+inline void emergencyZero(Hal* hal, double wait_s) noexcept {
+  blockOutputs();
+  if (hal == nullptr) return;
+  hal->writeZero();
+  const long steps = static_cast<long>(wait_s / 1e-4);
+  for (long k = 0; k < steps && !blockedOutputsAcknowledged(); ++k) {
+    timespec pause{0, 100000};  // 0.1 ms; nanosleep is async-signal-safe
+    nanosleep(&pause, nullptr);
+  }
+  hal->writeZero();
+}
 
 }  // namespace armd
