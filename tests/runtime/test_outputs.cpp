@@ -455,21 +455,29 @@ TEST(CliOutputs, AWriteFailureMidRunKeepsControlAndTheLearnedParameters) {
   EXPECT_NO_THROW(loadLearnedParams(dir / "run/learned_params.yaml"));
 }
 
+// The simulated daemon until stopped, with relaxed deadlines, commands on `sock`; returns
+// its pid once status answers (the last status reply in *reply).
+pid_t startDaemonAndWait(const TempDir& dir, const std::string& sock, const std::string& extra, std::string* reply) {
+  const pid_t pid = test::startArmd("--config config/sim_realtime.yaml --log-dir " + dir / "run" +
+                                        " --set realtime.socket=" + sock + extra +
+                                        " --set trajectory.phases.2.duration_s=0 --set realtime.hard_limit_us=10000000"
+                                        " --set realtime.max_consecutive_misses=1000000",
+                                    dir / "out.txt");
+  std::string error;
+  for (int i = 0; i < 200 && !(sendCommand(sock, "status", reply, &error, 1000) && reply->find("cycles") != std::string::npos); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return pid;
+}
+
 // Issue 18: a save that fails is an error reply with the reason (before: "ok"), and status
 // reports the last save's result.
 TEST(CliOutputs, AFailedSaveParamsIsAnErrorReplyAndStatusSaysSo) {
   TempDir dir;
   const std::string sock = dir / "s.sock";
   ASSERT_EQ(::mkdir((dir / "copies").c_str(), 0755), 0);
-  const pid_t pid = test::startArmd("--config config/sim_realtime.yaml --log-dir " + dir / "run" +
-                                        " --set realtime.socket=" + sock + " --set params.save=" + dir / "copies/p.yaml" +
-                                        " --set trajectory.phases.2.duration_s=0 --set realtime.hard_limit_us=10000000"
-                                        " --set realtime.max_consecutive_misses=1000000",
-                                    dir / "out.txt");
   std::string reply, error;
-  for (int i = 0; i < 200 && !(sendCommand(sock, "status", &reply, &error, 1000) && reply.find("cycles") != std::string::npos); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  const pid_t pid = startDaemonAndWait(dir, sock, " --set params.save=" + dir / "copies/p.yaml", &reply);
   ASSERT_NE(reply.find("\"last_save\":null"), std::string::npos) << reply;
   ASSERT_TRUE(sendCommand(sock, "save-params", &reply, &error, 5000)) << error;
   EXPECT_EQ(reply.rfind("ok save-params", 0), 0u) << reply;
@@ -486,15 +494,8 @@ TEST(CliOutputs, AFailedSaveParamsIsAnErrorReplyAndStatusSaysSo) {
 TEST(CliOutputs, SaveParamsIsNeverOkWithoutBeingWritten) {
   TempDir dir;
   const std::string sock = dir / "s.sock";
-  const pid_t pid = test::startArmd("--config config/sim_realtime.yaml --log-dir " + dir / "run" +
-                                        " --set realtime.socket=" + sock +
-                                        " --set trajectory.phases.2.duration_s=0 --set realtime.hard_limit_us=10000000"
-                                        " --set realtime.max_consecutive_misses=1000000",
-                                    dir / "out.txt");
   std::string reply, error;
-  for (int i = 0; i < 200 && !(sendCommand(sock, "status", &reply, &error, 1000) && reply.find("cycles") != std::string::npos); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  const pid_t pid = startDaemonAndWait(dir, sock, "", &reply);
   ASSERT_NE(reply.find("cycles"), std::string::npos) << readFile(dir / "out.txt");
   int ok = 0, busy = 0;
   for (int i = 0; i < 200; ++i) {

@@ -68,7 +68,9 @@ TEST(FatalSignals, AStackOverflowStillZeroesTheOutputsAndBlocksLaterOnes) {
   int sig = 0;
   const std::string got = inChild([] { recurse(0); }, &sig);
   EXPECT_EQ(sig, SIGSEGV);
-  EXPECT_EQ(got, "B") << "the handler must run (on the alternate stack) and block outputs before zeroing";
+  // Twice: the second zero after the bounded wait for the control thread's acknowledgement
+  // (none comes here), in case a stored command went out after the first (issue 18).
+  EXPECT_EQ(got, "BB") << "the handler must run (on the alternate stack) and block outputs before zeroing";
 }
 
 TEST(FatalSignals, WithoutTheAlternateStackTheOverflowWouldSkipTheZeroing) {
