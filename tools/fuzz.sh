@@ -14,7 +14,10 @@ cd "$(dirname "$0")/.."
 seconds=${FUZZ_SECONDS:-60}
 seed=${FUZZ_SEED:-1}
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(config learned_params force_csv command_line)
+if [ ${#targets[@]} -eq 0 ]; then
+  targets=(config learned_params force_csv command_line)
+  [ -f /usr/include/mujoco/mujoco.h ] && targets+=(mjcf)  # the MJCF reader, where armd builds with MuJoCo
+fi
 launcher=()
 command -v ccache > /dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 \

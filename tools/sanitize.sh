@@ -15,4 +15,4 @@ targets=(armd armd_core_tests armd_runtime_tests fuzz_config_replay fuzz_learned
 cmake --build build-asan -j "$(nproc)" --target "${targets[@]}"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure -j "$(nproc)" \
-  -E 'SpscQueueUnderThreadSanitizer|AllocationCounter|AllocatesNothing|WithoutAllocation|NoAllocation|armd_alloc_tests_NOT_BUILT|armd_comedi_alloc_tests_NOT_BUILT|armd_mujoco_tests_NOT_BUILT'
+  -E 'FuzzReplay.mjcf|SpscQueueUnderThreadSanitizer|AllocationCounter|AllocatesNothing|WithoutAllocation|NoAllocation|armd_alloc_tests_NOT_BUILT|armd_comedi_alloc_tests_NOT_BUILT|armd_mujoco_tests_NOT_BUILT'

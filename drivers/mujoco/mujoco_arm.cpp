@@ -165,6 +165,10 @@ void mujocoError(const char* message) {
 void addToVfs(mjVFS* vfs, const std::string& path, const std::string& contents, std::size_t* total) {
   const std::string name = baseName(path);
   if (mj_findFileVFS(vfs, name.c_str()) >= 0) return;  // already there
+  // MuJoCo's VFS takes no empty file (a fatal error of the engine): refused here (found by
+  // fuzz_mjcf).
+  if (contents.empty()) throw ConfigError(path + ": the file is empty");
+  if (name.empty() || name.size() >= mjMAXVFSNAME) throw ConfigError(path + ": not a file name MuJoCo can hold");
   *total += contents.size();
   if (*total > kMaxModelBytes) throw ConfigError(path + ": the model's files exceed 256 MiB together");
   if (mj_makeEmptyFileVFS(vfs, name.c_str(), static_cast<int>(contents.size())) != 0) {

@@ -244,6 +244,38 @@ bool LogDirectory::open(const std::string& path, bool replace, std::uint64_t exp
     *error = untrusted;
     return false;
   }
+  // Room for the run, checked before anything is created (issue 18: exit 2 writes nothing),
+  // on the nearest directory that exists.
+  {
+    std::string probe = path;
+    struct statvfs vfs;
+    while (::statvfs(probe.c_str(), &vfs) != 0) {
+      const auto slash = probe.find_last_of('/');
+      if (slash == std::string::npos) {
+        probe = ".";
+      } else {
+        probe = slash == 0 ? "/" : probe.substr(0, slash);
+      }
+      if (probe == "." || probe == "/") {
+        if (::statvfs(probe.c_str(), &vfs) != 0) vfs.f_bavail = 0;
+        break;
+      }
+    }
+    const std::uint64_t reserve = reserveBytes(ReserveSlot::kLearnedParams) + reserveBytes(ReserveSlot::kSummary) +
+                                  reserveBytes(ReserveSlot::kFaultRing);
+    const std::uint64_t free_bytes = static_cast<std::uint64_t>(vfs.f_bavail) * vfs.f_frsize;
+    if (free_bytes < expected_log_bytes + reserve) {
+      char msg[256];
+      std::snprintf(msg, sizeof msg,
+                    ": %.1f MiB free, the run needs about %.1f MiB (logs %.1f MiB, %.1f MiB reserved for the learned "
+                    "parameters, summary and flight recorder); free space, lower run.control_log_rate_hz or choose "
+                    "another --log-dir",
+                    free_bytes / 1048576.0, (expected_log_bytes + reserve) / 1048576.0,
+                    expected_log_bytes / 1048576.0, reserve / 1048576.0);
+      *error = path + msg;
+      return false;
+    }
+  }
   const std::string made = makeDirectories(path);
   if (!made.empty()) {
     *error = made;
@@ -354,20 +386,6 @@ bool LogDirectory::open(const std::string& path, bool replace, std::uint64_t exp
   owns_manifest_ = true;  // the earlier run's manifest is read and its files dealt with
   if (!writeManifestLocked(error)) return false;
 
-  const std::uint64_t reserve = reserveBytes(ReserveSlot::kLearnedParams) + reserveBytes(ReserveSlot::kSummary) +
-                                reserveBytes(ReserveSlot::kFaultRing);
-  const std::uint64_t free_bytes = freeBytes();
-  if (free_bytes < expected_log_bytes + reserve) {
-    char msg[256];
-    std::snprintf(msg, sizeof msg,
-                  ": %.1f MiB free, the run needs about %.1f MiB (logs %.1f MiB, %.1f MiB reserved for the learned "
-                  "parameters, summary and flight recorder); free space, lower run.control_log_rate_hz or choose "
-                  "another --log-dir",
-                  free_bytes / 1048576.0, (expected_log_bytes + reserve) / 1048576.0, expected_log_bytes / 1048576.0,
-                  reserve / 1048576.0);
-    *error = path + msg;
-    return false;
-  }
   const std::string me = std::to_string(::getpid());
   const char* slot_names[kReserveSlots] = {"learned_params", "summary", "fault_ring"};
   for (int s = 0; s < kReserveSlots; ++s) {

@@ -1,6 +1,9 @@
 # Each target: fuzz_<name>.cpp defines LLVMFuzzerTestOneInput. Seeds in corpus/<name>/,
 # crashes kept as regressions in regressions/<name>/ (replayed by every ctest run).
 set(ARMD_FUZZ_TARGETS config learned_params force_csv command_line)
+if(TARGET armd_mujoco)
+  list(APPEND ARMD_FUZZ_TARGETS mjcf)  # the MJCF reader (issue 18)
+endif()
 foreach(name IN LISTS ARMD_FUZZ_TARGETS)
   if(ARMD_FUZZ)
     add_executable(fuzz_${name} fuzz_${name}.cpp)
@@ -11,6 +14,9 @@ foreach(name IN LISTS ARMD_FUZZ_TARGETS)
     set(target fuzz_${name}_replay)
   endif()
   target_link_libraries(${target} PRIVATE armd_sim)
+  if(name STREQUAL "mjcf")
+    target_link_libraries(${target} PRIVATE armd_mujoco)
+  endif()
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/drivers)
   file(GLOB inputs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name}/*
        ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name}/*)

@@ -86,10 +86,12 @@ TEST(CliMujoco, ModelFilesAreReadByArmdWithinCapsAndMujocoLogsToArmd) {
   std::string nan = shipped;
   nan.replace(nan.find("mass=\"1.896\""), 13, "mass=\"nan\"");
   test::writeFile(dir / "nan.xml", nan);
+  test::writeFile(dir / "empty.xml", "");
   const std::vector<std::pair<std::string, std::string>> cases = {
       {dir / "fifo.xml", dir / "fifo.xml: is a FIFO, expected a regular file (MJCF model)"},
       {dir / "includes_fifo.xml", dir / "fifo.xml: is a FIFO, expected a regular file (MJCF model)"},
       {dir / "nan.xml", "body 'roll_link' has a mass of 0 kg"},
+      {dir / "empty.xml", dir / "empty.xml: the file is empty"},  // fuzz_mjcf: a fatal error of MuJoCo's VFS
   };
   for (const auto& [model, message] : cases) {
     const auto r = runArmdBinary("--config config/mujoco_train.yaml --set mujoco.model=" + model + " --check");

@@ -222,8 +222,9 @@ TEST(LogDirectory, ChecksFreeSpaceBeforeTheRun) {
   TempDir dir;
   LogDirectory d;
   std::string error;
-  EXPECT_FALSE(d.open(dir / "run", false, 1ull << 62, &error));
+  EXPECT_FALSE(d.open(dir / "run/sub", false, 1ull << 62, &error));
   EXPECT_NE(error.find("MiB free, the run needs about"), std::string::npos) << error;
+  EXPECT_FALSE(exists(dir / "run"));  // checked on the nearest directory that exists: nothing made (issue 18)
 }
 
 TEST(LogDirectory, PathsThatAreNoDirectoryAreRefused) {
