@@ -223,9 +223,12 @@ TEST_F(RigToolsTest, AStoredCommandThatGoesOutAfterTheFatalZeroIsZeroedAgain) {
           backend->read(in);  // checked outputsBlocked() (false), then held: then the stale list
         });
         while (g_hook_state.load() != 1) std::this_thread::yield();
-        std::thread handler([&] { emergencyZero(backend.get(), 0.02); });
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));  // the first zero is out
-        const bool zero_first = daq.ao_code[0] == daq.zeroCode();
+        // The handler with a long wait, so that a loaded machine cannot make it give up
+        // before the held list has run (its 20 ms in armd: a list is microseconds).
+        const std::uint64_t lists = daq.insnlists;  // the held list has not counted yet
+        std::thread handler([&] { emergencyZero(backend.get(), 2.0); });
+        while (static_cast<volatile std::uint64_t&>(daq.insnlists) == lists) std::this_thread::yield();
+        const bool zero_first = daq.ao_code[0] == daq.zeroCode();  // the handler's first zero is out
         g_hook_state = 2;
         control.join();  // its list wrote the stale command after the zero
         const bool stale = daq.ao_code[0] != daq.zeroCode();

@@ -92,9 +92,19 @@ inline void emergencyZero(Hal* hal, double wait_s) noexcept {
   blockOutputs();
   if (hal == nullptr) return;
   hal->writeZero();
-  const long steps = static_cast<long>(wait_s / 1e-4);
-  for (long k = 0; k < steps && !blockedOutputsAcknowledged(); ++k) {
-    timespec pause{0, 100000};  // 0.1 ms; nanosleep is async-signal-safe
+  timespec now{}, until{};
+  clock_gettime(CLOCK_MONOTONIC, &until);  // async-signal-safe, as nanosleep is
+  const long wait_ns = static_cast<long>(wait_s * 1e9);
+  until.tv_sec += wait_ns / 1000000000L;
+  until.tv_nsec += wait_ns % 1000000000L;
+  if (until.tv_nsec >= 1000000000L) {
+    until.tv_nsec -= 1000000000L;
+    ++until.tv_sec;
+  }
+  while (!blockedOutputsAcknowledged()) {
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    if (now.tv_sec > until.tv_sec || (now.tv_sec == until.tv_sec && now.tv_nsec >= until.tv_nsec)) break;
+    timespec pause{0, 100000};  // 0.1 ms
     nanosleep(&pause, nullptr);
   }
   hal->writeZero();
