@@ -406,12 +406,6 @@ bool LogDirectory::open(const std::string& path, bool replace, std::uint64_t exp
   return writeManifestLocked(error);
 }
 
-std::uint64_t LogDirectory::freeBytes() const {
-  struct statvfs vfs;
-  if (dir_fd_ < 0 || ::fstatvfs(dir_fd_, &vfs) != 0) return 0;
-  return static_cast<std::uint64_t>(vfs.f_bavail) * vfs.f_frsize;
-}
-
 int LogDirectory::createFile(const std::string& name, std::string* error) {
   std::lock_guard<std::mutex> lock(mutex_);
   const int fd = ::openat(dir_fd_, name.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);

@@ -67,7 +67,6 @@ class LogDirectory {
 
   const std::string& path() const { return path_; }
   int fd() const { return dir_fd_; }
-  std::uint64_t freeBytes() const;  // available to this user, now
   static std::uint64_t reserveBytes(ReserveSlot slot);
 
   // A manifest entry: what armd wrote, as it left it.
