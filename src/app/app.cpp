@@ -294,6 +294,7 @@ int execute(RunContext& ctx) {
   ControlCycle cycle(cfg, *hal, queues.control, queues.params);
   cycle.setEstimateLog(&queues.estimates);
   cycle.setComplianceLog(&queues.compliance);
+  cycle.setCollisionLog(&queues.collisions);
   if (!cycle.configure(&error)) throw ConfigError(cfg.source_file + ": " + error);
   if (ctx.has_learned) applyLearnedParams(ctx.learned, cfg.params.load, &cycle.controller());
   LogDirectory dir;

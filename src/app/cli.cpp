@@ -47,7 +47,7 @@ struct Parser {
         ->type_name("MS")
         ->check(CLI::Range(1, 600000))
         ->capture_default_str();
-    ctl->add_option("command", o->ctl_command, "status | hold | retrain | estimate | save-params | stop")
+    ctl->add_option("command", o->ctl_command, "status | hold | retrain | estimate | save-params | recover | stop")
         ->required();
     zero = app.add_subcommand("zero",
                               "write 0 V to every analogue output of the configured board (and the heartbeat line "

@@ -38,6 +38,28 @@ LogDrain::LogDrain(LogDirectory& dir, const Config& cfg, LogQueues& queues)
   if (control_csv_.failed() || params_csv_.failed()) throw ConfigError(writeFailures());
 }
 
+std::string collisionChannelName(int channel) {
+  if (channel >= kCollisionChannelX && channel < kCollisionChannelX + 3) {
+    return std::string(1, static_cast<char>('x' + (channel - kCollisionChannelX)));
+  }
+  return "joint" + std::to_string(channel - kCollisionChannelJoint1 + 1);
+}
+
+void logCollisionEvent(const CollisionEvent& e, CollisionReaction reaction) {
+  const bool joint = e.channel < kCollisionChannelX;
+  const char* unit = joint ? "N m" : "N";
+  if (e.level == ContactLevel::kCollision) {
+    static const char* kReactions[] = {"none", "stop", "comply", "retreat"};
+    spdlog::warn("collision at t = {:.4f} s on {}: {:.2f} {} over the threshold {:.2f} {}; reaction {}, latched until "
+                 "armd ctl recover",
+                 e.t_s, collisionChannelName(e.channel), e.value, unit, e.threshold, unit,
+                 kReactions[static_cast<int>(reaction)]);
+  } else {
+    spdlog::info("contact at t = {:.4f} s on {}: {:.2f} {} over the threshold {:.2f} {}", e.t_s,
+                 collisionChannelName(e.channel), e.value, unit, e.threshold, unit);
+  }
+}
+
 void LogDrain::drainOnce() {
   ControlRecord rec;
   while (queues_.control.tryPop(rec)) control_csv_.writeControl(rec);
@@ -60,6 +82,8 @@ void LogDrain::drainOnce() {
       ++truth_samples_;
     }
   }
+  CollisionEvent ev;
+  while (queues_.collisions.tryPop(ev)) logCollisionEvent(ev, cfg_.collision.reaction);
   ComplianceRecord crec;
   while (queues_.compliance.tryPop(crec)) {
     if (compliance_.size() < kMaxComplianceRecords) compliance_.push_back(crec);

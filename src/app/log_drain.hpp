@@ -10,6 +10,7 @@
 #include <thread>
 #include <vector>
 
+#include "armd/core/collision_detector.hpp"
 #include "armd/runtime/config.hpp"
 #include "armd/runtime/force_scoring.hpp"
 #include "armd/runtime/log_dir.hpp"
@@ -25,11 +26,17 @@ struct LogQueues {
   SpscQueue<ParamsRecord> params{64};
   SpscQueue<EstimateRecord> estimates{1 << 14};
   SpscQueue<ComplianceRecord> compliance{1 << 12};
+  SpscQueue<CollisionEvent> collisions{256};  // one log line each (summary.json lists them too)
 
   std::uint64_t dropped() const {
     return control.dropped() + params.dropped() + estimates.dropped() + compliance.dropped();
   }
 };
+
+// "joint1", "joint2", "x", "y", "z" (CollisionEvent::channel).
+std::string collisionChannelName(int channel);
+// One log line per collision event (warn) or contact (info).
+void logCollisionEvent(const CollisionEvent& e, CollisionReaction reaction);
 
 class LogDrain {
  public:

@@ -25,6 +25,14 @@ std::string statusReply(const StatusRecord& s, const SaveReport* save) {
   j["cycles"] = s.cycles;
   j["deadline_misses"] = s.deadline_misses;
   j["overruns"] = s.overruns;
+  static const char* kLevels[] = {"none", "contact", "collision"};
+  static const char* kReactions[] = {"none", "stop", "comply", "retreat"};
+  j["collision"] = {{"armed", s.collision_armed != 0},
+                    {"level", kLevels[std::clamp(s.contact_level, 0, 2)]},
+                    {"reaction", kReactions[std::clamp(s.reaction, 0, 3)]},
+                    {"adaptation_gated", s.adaptation_gated != 0},
+                    {"collisions", s.collisions},
+                    {"contacts", s.contacts}};
   if (save != nullptr && save->any) {
     j["last_save"] = {{"ok", save->ok}, {"t_s", save->t_s}, {"age_s", save->age_s}, {"error", save->error}};
   } else {
@@ -38,7 +46,7 @@ std::string statusReply(const StatusRecord& s, const SaveReport* save) {
 std::string handleOperatorCommand(const std::string& line, const Config& cfg, const ControlCycle& cycle,
                                   SpscQueue<OperatorCommand>& commands, const StatusRecord& status,
                                   bool have_status, const SaveReport* last_save) {
-  static const char* kHelp = "commands: status hold retrain estimate save-params stop";
+  static const char* kHelp = "commands: status hold retrain estimate save-params recover stop";
   if (line.empty() || line.size() > 64 ||
       std::any_of(line.begin(), line.end(), [](char c) { return !std::isprint(static_cast<unsigned char>(c)); })) {
     return std::string("error: malformed request; ") + kHelp;
@@ -50,8 +58,15 @@ std::string handleOperatorCommand(const std::string& line, const Config& cfg, co
   else if (line == "estimate") c = OperatorCommand::kEstimate;
   else if (line == "save-params") c = OperatorCommand::kSaveParams;
   else if (line == "stop") c = OperatorCommand::kStop;
+  else if (line == "recover") c = OperatorCommand::kRecover;
   else return "error: unknown command '" + line + "'; " + kHelp;
   if (c != OperatorCommand::kStop && !have_status) return "error: not running yet, try again";
+  const bool latched = status.contact_level == static_cast<std::int32_t>(ContactLevel::kCollision) ||
+                       status.reaction != 0;
+  if (c == OperatorCommand::kRecover && !latched) return "error: recover: no collision to recover from";
+  if ((c == OperatorCommand::kRetrain || c == OperatorCommand::kHold) && latched) {
+    return "error: " + line + ": a collision is latched; recover first (armd ctl recover)";
+  }
   if (c == OperatorCommand::kRetrain) {
     bool has_training = false;
     for (int i = 0; i < cfg.plan.count; ++i)

@@ -1,10 +1,13 @@
 #include "summary.hpp"
 
+#include "log_drain.hpp"
+
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <vector>
 
@@ -273,6 +276,54 @@ const char* statusReason(CycleStatus s) {
   return "running";
 }
 
+nlohmann::ordered_json collisionJson(const RunSummaryInputs& in) {
+  const CollisionConfig& cc = in.cfg.collision;
+  const CycleStats& st = in.cycle.stats();
+  static const char* kReactions[] = {"none", "stop", "comply", "retreat"};
+  static const char* kGates[] = {"off", "estimate", "sensor"};
+  nlohmann::ordered_json j;
+  j["enabled"] = cc.detection.enabled;
+  j["reaction"] = kReactions[static_cast<int>(cc.reaction)];
+  j["adaptation_gate"] = kGates[static_cast<int>(cc.gate)];
+  j["count"] = st.collisions;
+  j["contacts"] = st.contacts;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  double first_s = nan, latency_ms = nan;
+  nlohmann::ordered_json events = nlohmann::ordered_json::array();
+  for (int k = 0; k < st.collision_event_count; ++k) {
+    const CollisionEvent& e = st.collision_events[k];
+    const double onset = st.collision_onset_s[k];
+    const double latency = std::isfinite(onset) ? 1e3 * (e.t_s - onset) : nan;
+    const bool collision = e.level == ContactLevel::kCollision;
+    if (collision && !std::isfinite(first_s)) {
+      first_s = e.t_s;
+      latency_ms = latency;
+    }
+    nlohmann::ordered_json ev;
+    ev["t_s"] = e.t_s;
+    ev["level"] = collision ? "collision" : "contact";
+    ev["joint_or_axis"] = collisionChannelName(e.channel);
+    ev["value"] = e.value;
+    ev["threshold"] = e.threshold;
+    ev["peak"] = e.peak;
+    ev["latency_ms"] = latency;  // null on the rig: no true onset there
+    events.push_back(ev);
+  }
+  j["first_s"] = first_s;
+  j["latency_ms"] = latency_ms;
+  j["events"] = events;
+  j["events_not_listed"] = st.collision_events_dropped;
+  j["recoveries"] = st.recoveries;
+  // The largest true contact force of the run (simulation; null on the rig).
+  j["true_force_peak_n"] = in.truth != nullptr ? st.true_force_peak_n : nan;
+  j["adaptation_gated_cycles"] = st.gated_cycles;
+  j["quiet_max"] = {{"joint_nm", {st.quiet_max_joint_nm[0][0], st.quiet_max_joint_nm[0][1]}},
+                    {"cartesian_n", st.quiet_max_cartesian_n[0]},
+                    {"raised_joint_nm", {st.quiet_max_joint_nm[1][0], st.quiet_max_joint_nm[1][1]}},
+                    {"raised_cartesian_n", st.quiet_max_cartesian_n[1]}};
+  return j;
+}
+
 std::string summaryJson(const RunSummaryInputs& in) {
   const CycleStats& st = in.cycle.stats();
   const AdaptiveController& controller = in.cycle.controller();
@@ -348,6 +399,7 @@ std::string summaryJson(const RunSummaryInputs& in) {
   s["tracking_max_rad"] = mx;
   s["force_estimate"] = forceEstimateJson(in);
   if (in.cfg.compliance.enabled) s["compliance"] = complianceJson(in);
+  s["collision"] = collisionJson(in);
   s["excitation"] = excitationJson(in.plan);
   s["rbf_out_of_range_visits"] = {controller.rbf(0).outOfRangeVisits(), controller.rbf(1).outOfRangeVisits()};
   s["output_clamped_cycles"] = st.clamped_cycles;

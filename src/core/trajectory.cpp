@@ -73,6 +73,27 @@ DesiredState sampleMoveTo(const PhaseSpec& phase, const Vec2& start, double t) {
   return d;
 }
 
+double lineDuration(const PhaseSpec& phase, const Vec2& start) {
+  return bangBangTime((phase.target_rad - start).norm(), phase.accel_rad_s2) + phase.settle_s;
+}
+
+DesiredState sampleLine(const PhaseSpec& phase, const Vec2& start, double t) {
+  DesiredState d;
+  const Vec2 delta = phase.target_rad - start;
+  const double length = delta.norm();
+  if (length <= 0.0) {
+    d.q = start;
+    return d;
+  }
+  double s = 0.0, ds = 0.0, dds = 0.0;  // path length travelled, bang-bang
+  bangBang(0.0, length, phase.accel_rad_s2, t, &s, &ds, &dds);
+  const Vec2 unit = delta / length;
+  d.q = start + s * unit;
+  d.dq = ds * unit;
+  d.ddq = dds * unit;
+  return d;
+}
+
 void TrajectoryGenerator::start(double t0_s, const Vec2& measured_q) noexcept {
   override_active_ = false;
   last_ = DesiredState{};
@@ -95,6 +116,7 @@ void TrajectoryGenerator::enterPhase(int index, double t_s, const Vec2& from_q) 
 DesiredState TrajectoryGenerator::evaluate(const PhaseSpec& p, double t) const noexcept {
   switch (p.type) {
     case PhaseType::kMoveTo: return sampleMoveTo(p, phase_from_q_, t);
+    case PhaseType::kLine: return sampleLine(p, phase_from_q_, t);
     case PhaseType::kSinusoids: {
       if (p.has_origin) return sampleSinusoids(p, t);
       PhaseSpec shifted = p;
@@ -131,7 +153,9 @@ void TrajectoryGenerator::enterOverride(const PhaseSpec& phase, double t_s, cons
   phase_ = kOverridePhase;
   phase_start_s_ = t_s;
   phase_from_q_ = from_q;
-  current_duration_s_ = phase.type == PhaseType::kMoveTo ? moveToDuration(phase, from_q) : phase.duration_s;
+  current_duration_s_ = phase.type == PhaseType::kMoveTo ? moveToDuration(phase, from_q)
+                        : phase.type == PhaseType::kLine ? lineDuration(phase, from_q)
+                                                         : phase.duration_s;
 }
 
 void TrajectoryGenerator::startOverride(double t_s, const DesiredState& from, double decel,

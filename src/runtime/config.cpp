@@ -444,8 +444,63 @@ std::string estimatorName(EstimatorKind kind) {
   return "none";
 }
 
+namespace {
+
+void readCollisionLevels(const YamlSection& s, CollisionLevels* l) {
+  l->joint_nm = s.vec2("joint_nm", l->joint_nm, Range{0.0, 1e3, true});
+  l->cartesian_n = s.number("cartesian_n", l->cartesian_n, Range{0.0, 1e4, true});
+  s.finish();
+}
+
+void readCollision(const YamlSection& s, bool fts_enabled, double rate_hz, CollisionConfig* c) {
+  CollisionSettings& d = c->detection;
+  d.enabled = s.boolean("enabled", d.enabled);
+  readCollisionLevels(s.section("contact_threshold"), &d.contact);
+  readCollisionLevels(s.section("collision_threshold"), &d.collision);
+  if ((d.collision.joint_nm - d.contact.joint_nm).minCoeff() < 0.0 || d.collision.cartesian_n < d.contact.cartesian_n) {
+    s.fail("collision_threshold", "must not be below collision.contact_threshold");
+  }
+  const YamlSection a = s.section("raised");
+  d.accelerating_factor = a.number("factor", d.accelerating_factor, Range::between(1.0, 100.0));
+  d.accelerating_rad_s2 = a.number("accelerating_rad_s2", d.accelerating_rad_s2, Range{0.0, 1e3, true});
+  d.reversal_velocity_rad_s = a.number("reversal_velocity_rad_s", d.reversal_velocity_rad_s, Range::between(0.0, 10.0));
+  a.finish();
+  d.debounce_s = s.number("debounce_s", d.debounce_s, Range::between(0.0, 0.1));
+  d.clear_s = s.number("clear_s", d.clear_s, Range::between(0.0, 60.0));
+  d.arm_after_s = s.number("arm_after_s", d.arm_after_s, Range::between(0.0, 600.0));
+  c->observer_gain_per_s = s.number("observer_gain_per_s", std::min(c->observer_gain_per_s, 0.4 * rate_hz),
+                                    Range{0.0, 0.5 * rate_hz, true});
+  c->observer_velocity_cutoff_hz =
+      s.number("observer_velocity_cutoff_hz", std::min(c->observer_velocity_cutoff_hz, 0.3 * rate_hz),
+               Range{0.0, 0.45 * rate_hz, true});
+  const std::string r = s.choice("reaction", "stop", {"none", "stop", "comply", "retreat"});
+  c->reaction = r == "none"      ? CollisionReaction::kNone
+               : r == "comply"  ? CollisionReaction::kComply
+               : r == "retreat" ? CollisionReaction::kRetreat
+                                : CollisionReaction::kStop;
+  d.contact_only = c->reaction == CollisionReaction::kNone;
+  const YamlSection rt = s.section("retreat");
+  c->retreat_distance_rad = rt.number("distance_rad", c->retreat_distance_rad, Range::between(0.0, 0.5));
+  c->retreat_accel_rad_s2 = rt.number("accel_rad_s2", c->retreat_accel_rad_s2, Range{0.0, 20.0, true});
+  rt.finish();
+  const YamlSection cp = s.section("comply");
+  c->comply_damping_nm_s_rad = cp.number("damping_nm_s_rad", c->comply_damping_nm_s_rad, Range::between(0.0, 1e3));
+  cp.finish();
+  const YamlSection g = s.section("adaptation_gate");
+  const std::string src = g.choice("source", "estimate", {"off", "estimate", "sensor"});
+  c->gate = src == "off" ? ContactGate::kOff : src == "sensor" ? ContactGate::kSensor : ContactGate::kEstimate;
+  if (c->gate == ContactGate::kSensor && !fts_enabled) g.fail("source", "'sensor' needs fts.enabled: true");
+  c->gate_holdoff_s = g.number("holdoff_s", c->gate_holdoff_s, Range::between(0.0, 600.0));
+  c->gate_sensor_n = g.number("sensor_n", c->gate_sensor_n, Range{0.0, 1e4, true});
+  g.finish();
+  s.finish();
+}
+
+}  // namespace
+
 std::string phaseTypeName(PhaseType type) {
   switch (type) {
+    case PhaseType::kLine: return "line";
     case PhaseType::kMoveTo: return "move_to";
     case PhaseType::kSinusoids: return "sinusoids";
     case PhaseType::kBrake: return "brake";
@@ -509,6 +564,7 @@ void loadConfig(const std::vector<std::string>& paths, const std::vector<std::st
   readRealtime(top.section("realtime"), &cfg.realtime);
   const YamlSection compliance = top.section("compliance");
   readCompliance(compliance, &cfg.compliance);
+  readCollision(top.section("collision"), cfg.fts.enabled, cfg.run.rate_hz, &cfg.collision);
   cfg.compliance.admittance.links = cfg.arm.links;
   cfg.compliance.admittance.soft_limit_rad = cfg.arm.soft_limit_rad;
   if (!(cfg.compliance.admittance.soft_limit_margin_rad < cfg.arm.soft_limit_rad.minCoeff())) {

@@ -80,6 +80,42 @@ bool ControlCycle::configure(std::string* error) {
     *error = "compliance: admittance settings rejected";
     return false;
   }
+  const CollisionConfig& collision = config_.collision;
+  if (collision.detection.enabled) {
+    MomentumObserverSettings detect = config_.estimator.momentum;  // its friction and filters ...
+    detect.gain_per_s.setConstant(collision.observer_gain_per_s);  // ... its own, faster gain
+    detect.velocity_cutoff_hz = collision.observer_velocity_cutoff_hz;
+    detect.reversal_hold = false;                                  // never held (issue 19)
+    detect.velocity_smoothing = config_.state.velocity_smoothing;
+    if (!detect_observer_.configure(detect, rate)) {
+      *error = "collision.observer_gain_per_s: out of range for run.rate_hz";
+      return false;
+    }
+    if (!collision_.configure(collision.detection, rate)) {
+      *error = "collision: thresholds must be positive and the collision thresholds not below the contact ones";
+      return false;
+    }
+  }
+  // In virtual time a reaction's hold ends the run when the plan would have ended.
+  planned_end_s_ = 0.0;
+  Vec2 from = config_.arm.home_position_rad;
+  for (int i = 0; i < config_.plan.count; ++i) {
+    const PhaseSpec& p = config_.plan.phases[i];
+    if (p.type == PhaseType::kMoveTo) {
+      planned_end_s_ += moveToDuration(p, from);
+      from = p.target_rad;
+    } else {
+      planned_end_s_ += p.duration_s;
+      if (p.type == PhaseType::kSinusoids) {
+        PhaseSpec shifted = p;
+        if (!p.has_origin) shifted.origin_rad = from;
+        from = sampleSinusoids(shifted, std::min(p.duration_s, 1e9)).q;
+      } else if (p.has_target) {
+        from = p.target_rad;
+      }
+    }
+  }
+  path_every_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(rate / 200.0)));
   sample_deadlines_.configure(deadlineLimits(config_.realtime));
   recorder_.configure(static_cast<std::size_t>(std::ceil(kFlightRecorderS * rate)));
   return true;
@@ -99,6 +135,16 @@ void ControlCycle::start() noexcept {
   sample_deadlines_.reset();
   recorder_.clear();
   steps_ = 0;
+  collision_.reset();
+  tau_detect_.setZero();
+  f_detect_.setZero();
+  reacting_ = CollisionReaction::kNone;
+  complying_ = false;
+  gated_ = false;
+  gate_last_contact_s_ = -1e300;
+  truth_contact_ = false;
+  truth_onset_s_ = 0.0;
+  path_head_ = path_count_ = 0;
   for (int i = 0; i < kJoints; ++i) {
     saturation_[i].reset();
     stats_.train_dq_d_min[i] = std::numeric_limits<double>::infinity();
@@ -243,22 +289,30 @@ CycleStatus ControlCycle::stepOnce() noexcept {
     }
   }
 
-  const TrajectorySample traj = trajectory_.sample(t_s_);
-  const bool timed_out = config_.run.max_duration_s > 0.0 && t_s_ >= config_.run.max_duration_s;
+  TrajectorySample traj = trajectory_.sample(t_s_);
+  const bool timed_out = (config_.run.max_duration_s > 0.0 && t_s_ >= config_.run.max_duration_s) ||
+                         (!config_.realtime_clock && reacting_ != CollisionReaction::kNone && t_s_ >= planned_end_s_);
   if (traj.phase == -1 || stop_requested_ || timed_out) {
     safeStop();
     return CycleStatus::kFinished;
   }
-  phase_ = traj.phase;
-  const PhaseSpec& phase = *traj.spec;
-  const bool adapting = phase.adapts() && !force_test_mode_;
-  const ControlMode mode = force_test_mode_ ? ControlMode::kTest : phase.mode;
-
   if (config_.fts.enabled && (!in.fts_valid || !in.fts_raw.force_n.allFinite())) {
     return fault(kFaultSensor, -1, "force/torque sensor gave no valid reading", 0, CycleStatus::kHardwareFault);
   }
   if (!estimateForce(in, tau_meas, dt, traj.desired)) {
     return fault(kFaultEstimate, -1, "force estimate is not finite", 0, CycleStatus::kSafetyStop);
+  }
+  if (detectCollision(tau_meas, dt, traj.desired)) traj = trajectory_.sample(t_s_);  // the reaction's motion
+  phase_ = traj.phase;
+  const PhaseSpec& phase = *traj.spec;
+  const bool adapts = phase.adapts() && !force_test_mode_;
+  const bool adapting = adapts && !gated_;  // frozen while a contact is detected (issue 19)
+  if (adapts && gated_) ++stats_.gated_cycles;
+  const ControlMode mode = force_test_mode_ ? ControlMode::kTest : phase.mode;
+  if (!trajectory_.overrideActive() && stats_.cycles % path_every_ == 0) {  // for a retreat
+    path_[path_head_] = traj.desired.q;
+    path_head_ = (path_head_ + 1) % kPathHistory;
+    path_count_ = std::min(path_count_ + 1, kPathHistory);
   }
   if (estimate_log_ && config_.estimator.enabled && !adapting && phase.type != PhaseType::kMoveTo &&
       stats_.cycles % score_every_ == 0) {
@@ -302,7 +356,11 @@ CycleStatus ControlCycle::stepOnce() noexcept {
   state.q = estimator_.q();
   state.dq = estimator_.dq();
   state.dt_s = dt;
-  ControlOutput out = controller_.update(state, desired, mode, adapting);
+  if (complying_) {  // collision.reaction comply: no position loop, the arm is where it is
+    desired = DesiredState{};
+    desired.q = state.q;
+  }
+  ControlOutput out = complying_ ? complyOutput(state) : controller_.update(state, desired, mode, adapting);
   // The dither (controller.dither) serves the estimators in a planned test hold: never in
   // training, in an operator hold or retrain (an override), or without an estimator.
   const DitherSettings& dither = config_.controller.dither;
@@ -443,6 +501,126 @@ bool ControlCycle::estimateForce(const RawInputs& in, const Vec2& tau_meas, cons
   return f_main_.allFinite() && f_shadow_.allFinite();
 }
 
+namespace {
+constexpr double kTruthContactN = 1e-3;  // |f_true| above this: the plant has a contact
+}  // namespace
+
+bool ControlCycle::detectCollision(const Vec2& tau_meas, const Vec2& dt, const DesiredState& nominal) noexcept {
+  // Where the plant knows its external force: when the contact began (latency's onset).
+  if (f_true_.allFinite()) {
+    const bool touching = f_true_.norm() > kTruthContactN;
+    if (touching && !truth_contact_) truth_onset_s_ = t_s_;
+    truth_contact_ = touching;
+    stats_.true_force_peak_n = std::max(stats_.true_force_peak_n, f_true_.norm());
+  }
+  const CollisionConfig& cc = config_.collision;
+  if (cc.gate == ContactGate::kSensor && config_.fts.enabled && f_sensor_.norm() > cc.gate_sensor_n) {
+    gate_last_contact_s_ = t_s_;
+  }
+  gated_ = cc.gate != ContactGate::kOff && t_s_ - gate_last_contact_s_ < cc.gate_holdoff_s;
+  if (!cc.detection.enabled) return false;
+
+  // The detection path: its own observer, never held, and its force by (3-5).
+  const LearnedModel model{&controller_};
+  tau_detect_ = detect_observer_.update(model, estimator_.q(), estimator_.dq(), tau_meas, dt);
+  const Mat32 j = translationalJacobian(config_.arm.links, estimator_.q());
+  const EstimatorSettings& est = config_.estimator;
+  f_detect_ = transposePseudoInverse(j, est.post.pinv_min_singular_m, est.post.pinv_damping_m).value * tau_detect_;
+  const CollisionUpdate u = collision_.update(t_s_, tau_detect_, f_detect_, nominal.dq, nominal.ddq);
+
+  if (collision_.armed() && u.level == ContactLevel::kNone && !collision_.eventOpen()) {
+    const int raised = collision_.raised(0) || collision_.raised(1) ? 1 : 0;
+    for (int i = 0; i < kJoints; ++i) {
+      const int c = collision_.raised(i) ? 1 : 0;
+      stats_.quiet_max_joint_nm[c][i] = std::max(stats_.quiet_max_joint_nm[c][i], std::abs(tau_detect_[i]));
+    }
+    stats_.quiet_max_cartesian_n[raised] = std::max(stats_.quiet_max_cartesian_n[raised], f_detect_.norm());
+  }
+  if (u.new_contact || u.new_collision) {
+    const CollisionEvent& e = collision_.event();
+    if (e.level == ContactLevel::kCollision) {
+      ++stats_.collisions;
+    } else {
+      ++stats_.contacts;
+    }
+    if (stats_.collision_event_count < CycleStats::kMaxCollisionEvents) {
+      stats_.collision_onset_s[stats_.collision_event_count] =
+          truth_contact_ ? truth_onset_s_ : std::numeric_limits<double>::quiet_NaN();
+      stats_.collision_events[stats_.collision_event_count++] = e;
+    } else {
+      ++stats_.collision_events_dropped;
+    }
+    if (collision_log_) collision_log_->tryPush(e);
+  } else if (collision_.eventOpen() && stats_.collision_event_count > 0) {
+    CollisionEvent& last = stats_.collision_events[stats_.collision_event_count - 1];
+    if (last.t_s == collision_.event().t_s) last.peak = collision_.event().peak;
+  }
+  if (u.level != ContactLevel::kNone && cc.gate == ContactGate::kEstimate) {
+    gate_last_contact_s_ = t_s_;
+    gated_ = true;
+  }
+  if (!u.new_collision || cc.reaction == CollisionReaction::kNone) return false;
+  react(cc.reaction);
+  return true;
+}
+
+Vec2 ControlCycle::retreatTarget(const Vec2& q) const noexcept {
+  // Back along the nominal path: the newest recorded point at least the distance from q.
+  const double distance = config_.collision.retreat_distance_rad;
+  Vec2 target = q;
+  for (int k = 1; k <= path_count_; ++k) {
+    target = path_[(path_head_ - k + kPathHistory) % kPathHistory];
+    if ((target - q).norm() >= distance) break;
+  }
+  return target;
+}
+
+void ControlCycle::react(CollisionReaction reaction) noexcept {
+  // From where the arm is, not from the nominal ahead of it (which is in the obstacle).
+  // A reflex brakes as hard as the plan may accelerate (safety.max_accel_rad_s2): every
+  // millimetre further is pressed into the obstacle.
+  DesiredState from;
+  from.q = estimator_.q();
+  from.dq = estimator_.dq();
+  const double decel = config_.safety.max_accel_rad_s2;
+  switch (reaction) {
+    case CollisionReaction::kStop:
+      trajectory_.startOverride(t_s_, from, decel, nullptr);
+      break;
+    case CollisionReaction::kRetreat: {
+      PhaseSpec line;
+      line.type = PhaseType::kLine;
+      line.mode = ControlMode::kTest;
+      line.accel_rad_s2 = config_.collision.retreat_accel_rad_s2;
+      line.settle_s = 0.2;
+      line.target_rad = retreatTarget(brakeEndPosition(from.q, from.dq, decel));
+      trajectory_.startOverride(t_s_, from, decel, &line);
+      break;
+    }
+    case CollisionReaction::kComply:
+      complying_ = true;
+      from.dq.setZero();
+      trajectory_.startOverride(t_s_, from, decel, nullptr);  // the nominal rests; the output ignores it
+      break;
+    case CollisionReaction::kNone:
+      return;
+  }
+  force_test_mode_ = true;  // adaptation off until retrain
+  reacting_ = reaction;
+}
+
+ControlOutput ControlCycle::complyOutput(const JointState& state) const noexcept {
+  // The learned model at the measured state, no position loop: gravity, Coriolis and the
+  // learned friction stay compensated, the arm yields to the push.
+  ControlOutput out;
+  DesiredState at;
+  at.q = state.q;
+  at.dq = state.dq;
+  out.torque_nm = controller_.modelTorque(at) - config_.collision.comply_damping_nm_s_rad * state.dq;
+  for (int i = 0; i < kJoints; ++i) out.friction_nm[i] = controller_.learnedFriction(i, state.dq[i]);
+  return out;
+}
+
 void ControlCycle::record(const DesiredState& d, const DesiredState& nominal, const ControlOutput& out,
                           const Vec2& volts, const Vec2& tau_meas, bool adapting) noexcept {
   ControlRecord rec;
@@ -481,7 +659,11 @@ void ControlCycle::record(const DesiredState& d, const DesiredState& nominal, co
     rec.f_true_n[k] = f_true_[k];
     rec.deflection_m[k] = admittance_out_.deflection_m[k];
     rec.f_compliance_n[k] = admittance_out_.force_used_n[k];
+    rec.f_detect_n[k] = f_detect_[k];
   }
+  rec.tau_detect_nm[0] = tau_detect_[0];
+  rec.tau_detect_nm[1] = tau_detect_[1];
+  rec.contact_level = static_cast<std::int32_t>(collision_.level());
   control_log_.tryPush(rec);
 }
 
@@ -501,11 +683,13 @@ bool ControlCycle::applyCommand(OperatorCommand command) noexcept {
   const double decel = config_.safety.brake_decel_rad_s2;
   switch (command) {
     case OperatorCommand::kHold:
+      if (complying_) return false;  // recover first
       // Brake the nominal to rest (bounded deceleration, no jump), then hold there.
       trajectory_.startOverride(t_s_, last_nominal_, decel, nullptr);
       force_test_mode_ = true;
       return true;
     case OperatorCommand::kRetrain: {
+      if (collision_.latched() || complying_) return false;  // recover first
       const Vec2 rest = brakeEndPosition(last_nominal_.q, last_nominal_.dq, decel);
       if (!retrainFits(rest)) return false;
       PhaseSpec train = config_.plan.phases[training_phase_];
@@ -523,6 +707,20 @@ bool ControlCycle::applyCommand(OperatorCommand command) noexcept {
     case OperatorCommand::kStop:
       stop_requested_ = true;
       return true;
+    case OperatorCommand::kRecover: {
+      if (!collision_.latched() && reacting_ == CollisionReaction::kNone) return false;  // nothing to recover
+      collision_.recover();
+      ++stats_.recoveries;
+      if (complying_) {  // from gravity compensation back to a position hold where the arm is
+        complying_ = false;
+        DesiredState from;
+        from.q = estimator_.q();
+        from.dq = estimator_.dq();
+        trajectory_.startOverride(t_s_, from, decel, nullptr);
+      }
+      reacting_ = CollisionReaction::kNone;
+      return true;
+    }
     case OperatorCommand::kNone:
       break;
   }
@@ -544,6 +742,12 @@ void ControlCycle::fillStatus(StatusRecord* s) const noexcept {
   for (int k = 0; k < kParams; ++k) s->a_hat[k] = controller_.aHat()[k];
   for (int k = 0; k < 3; ++k) s->f_main_n[k] = f_main_[k];
   s->cycles = stats_.cycles;
+  s->contact_level = static_cast<std::int32_t>(collision_.level());
+  s->collision_armed = config_.collision.detection.enabled && collision_.armed() ? 1 : 0;
+  s->reaction = static_cast<std::int32_t>(reacting_);
+  s->adaptation_gated = gated_ ? 1 : 0;
+  s->collisions = stats_.collisions;
+  s->contacts = stats_.contacts;
 }
 
 void ControlCycle::recordParams(bool save_request) noexcept {

@@ -137,7 +137,7 @@ std::string controlCsvHeader() {
          "tau_main2_nm,f_main_x_n,f_main_y_n,f_main_z_n,f_shadow_x_n,f_shadow_y_n,f_shadow_z_n,f_ref_x_n,f_ref_y_n,"
          "f_ref_z_n,f_sensor_x_n,f_sensor_y_n,f_sensor_z_n,f_true_x_n,f_true_y_n,f_true_z_n,q_nominal1_rad,"
          "q_nominal2_rad,deflection_x_m,deflection_y_m,deflection_z_m,f_compliance_x_n,f_compliance_y_n,"
-         "f_compliance_z_n";
+         "f_compliance_z_n,tau_detect1_nm,tau_detect2_nm,f_detect_x_n,f_detect_y_n,f_detect_z_n,contact_level";
 }
 
 void CsvFile::writeControl(const ControlRecord& r) {
@@ -167,6 +167,8 @@ void CsvFile::writeControl(const ControlRecord& r) {
   pair(r.q_nominal);
   appendf(",%.8g,%.8g,%.8g", r.deflection_m[0], r.deflection_m[1], r.deflection_m[2]);
   appendf(",%.8g,%.8g,%.8g", r.f_compliance_n[0], r.f_compliance_n[1], r.f_compliance_n[2]);
+  pair(r.tau_detect_nm);
+  appendf(",%.8g,%.8g,%.8g,%d", r.f_detect_n[0], r.f_detect_n[1], r.f_detect_n[2], r.contact_level);
   endRow();
 }
 

@@ -17,7 +17,9 @@ constexpr int kMaxPhases = 16;
 constexpr double kUntilStopped = 1e300;  // a hold phase's duration: until the run is stopped
 constexpr int kMaxSinusoidTerms = 8;
 
-enum class PhaseType { kMoveTo, kSinusoids, kHold, kBrake };  // kBrake: operator overrides only
+// kBrake: operator overrides only; kLine: a collision's retreat (a straight joint-space line
+// to target_rad, bang-bang at accel_rad_s2 along it, then settle_s).
+enum class PhaseType { kMoveTo, kSinusoids, kHold, kBrake, kLine };
 
 struct SinusoidTerm {
   double amplitude_rad = 0.0;
@@ -58,6 +60,10 @@ double moveToDuration(const PhaseSpec& phase, const Vec2& start);
 
 // Desired state of a move-to from `start` at time t since the phase began.
 DesiredState sampleMoveTo(const PhaseSpec& phase, const Vec2& start, double t_s);
+
+// A line from `start` to phase.target_rad: its duration including settle_s, and its state.
+double lineDuration(const PhaseSpec& phase, const Vec2& start);
+DesiredState sampleLine(const PhaseSpec& phase, const Vec2& start, double t_s);
 
 constexpr int kOverridePhase = -2;  // TrajectorySample::phase while an operator override runs
 

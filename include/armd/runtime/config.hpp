@@ -7,6 +7,7 @@
 
 #include "armd/core/adaptive_controller.hpp"
 #include "armd/core/admittance.hpp"
+#include "armd/core/collision_detector.hpp"
 #include "armd/core/drive_conversion.hpp"
 #include "armd/core/force_estimation.hpp"
 #include "armd/core/fts_processing.hpp"
@@ -119,6 +120,32 @@ struct ComplianceSettings {
   AdmittanceSettings admittance;  // links, soft limits and pinv guard filled from arm/estimator
 };
 
+// Collision reflexes (issue 19, docs/config.md "Collisions").
+//   reaction none     contact is this run's job: every detection is reported as a contact,
+//                     nothing latches, nothing reacts
+//   reaction stop     brake from the measured motion to rest at safety.brake_decel_rad_s2, hold
+//   reaction comply   position gains to zero: the learned model's gravity, Coriolis and
+//                     friction at the measured state, less comply_damping x dq
+//   reaction retreat  brake, then a straight line back to the nominal path's point
+//                     retreat_distance_rad (joint space) behind the arm, then hold
+// Adaptation is frozen while a contact is detected (or the JR3 reads more than gate_sensor_n
+// with gate sensor) and for gate_holdoff_s after.
+enum class CollisionReaction { kNone, kStop, kComply, kRetreat };
+enum class ContactGate { kOff, kEstimate, kSensor };
+
+struct CollisionConfig {
+  CollisionSettings detection;
+  double observer_gain_per_s = 1000.0;  // the detection observer's K_O (no reversal hold)
+  double observer_velocity_cutoff_hz = 300.0;  // and its velocity low-pass (faster than the estimator's)
+  CollisionReaction reaction = CollisionReaction::kStop;
+  double retreat_distance_rad = 0.05;
+  double retreat_accel_rad_s2 = 0.5;
+  double comply_damping_nm_s_rad = 1.0;
+  ContactGate gate = ContactGate::kEstimate;
+  double gate_holdoff_s = 1.0;
+  double gate_sensor_n = 3.0;
+};
+
 struct Config {
   std::string source_file;                 // the configuration's files, "a.yaml + b.yaml"
   std::vector<std::string> source_files;   // the same, in order
@@ -136,6 +163,7 @@ struct Config {
   EstimatorSettings estimator;
   FtsConfig fts;
   ComplianceSettings compliance;
+  CollisionConfig collision;
   bool realtime_clock = false;         // sim.clock realtime, or a hardware backend
   RealtimeSettings realtime;
   std::string backend = "sim";

@@ -8,6 +8,7 @@
 
 #include "armd/core/adaptive_controller.hpp"
 #include "armd/core/admittance.hpp"
+#include "armd/core/collision_detector.hpp"
 #include "armd/core/counter_unwrap.hpp"
 #include "armd/core/force_estimation.hpp"
 #include "armd/core/joint_state_estimator.hpp"
@@ -62,6 +63,23 @@ struct CycleStats {
   double validation_error_lowpass_sq_sum[kMaxPhases][kJoints] = {};
   double validation_command_lowpass_sq_sum[kMaxPhases][kJoints] = {};
   std::uint64_t validation_samples[kMaxPhases] = {};
+  // Collision detection (issue 19). Each event as detected, its peak growing until the
+  // contact clears; onset_s is the true contact's start where the plant knows it (NaN on
+  // the rig). quiet_max_*: the detection signal's largest magnitude while armed outside any
+  // event, [0] nominal and [1] where the thresholds are raised: the headroom of the
+  // thresholds in a run without contact.
+  static constexpr int kMaxCollisionEvents = 64;
+  CollisionEvent collision_events[kMaxCollisionEvents] = {};
+  double collision_onset_s[kMaxCollisionEvents] = {};
+  int collision_event_count = 0;
+  std::uint64_t collision_events_dropped = 0;  // beyond kMaxCollisionEvents (counted, not listed)
+  int collisions = 0;
+  int contacts = 0;
+  int recoveries = 0;
+  double quiet_max_joint_nm[2][kJoints] = {};
+  double quiet_max_cartesian_n[2] = {};
+  double true_force_peak_n = 0.0;  // largest |f_true| of the run (where the plant knows it)
+  std::uint64_t gated_cycles = 0;  // adapting phase, adaptation frozen by the contact gate
   std::uint32_t faults = kFaultNone;
   int fault_joint = -1;
   const char* fault_what = "";
@@ -104,6 +122,9 @@ class ControlCycle {
   //   kEstimate  estimation mode: test gains, adaptation off, trajectory continues
   //   kSaveParams  a learned-parameter snapshot to the params queue
   //   kStop      end the run at the next step (operator stop, exit 0)
+  //   kRecover   after a collision: re-arm detection (after collision.arm_after_s of quiet)
+  //              and hold where the arm is (from comply: brake the measured motion to rest);
+  //              the plan does not resume by itself, retrain starts from there
   // Returns false if the command cannot apply (e.g. retrain without a training phase).
   bool applyCommand(OperatorCommand command) noexcept;
 
@@ -118,6 +139,11 @@ class ControlCycle {
   void setEstimateLog(SpscQueue<EstimateRecord>* log) { estimate_log_ = log; }
   // Optional scoring stream of the compliance loop (100 Hz while engaged).
   void setComplianceLog(SpscQueue<ComplianceRecord>* log) { compliance_log_ = log; }
+  // Optional stream of collision events as they are detected (one log line each).
+  void setCollisionLog(SpscQueue<CollisionEvent>* log) { collision_log_ = log; }
+  const CollisionDetector& collisionDetector() const { return collision_; }
+  CollisionReaction reaction() const { return reacting_; }
+  bool adaptationGated() const { return gated_; }
   Admittance& admittance() { return admittance_; }
   const ResidualEstimator& residualEstimator() const { return residual_; }
 
@@ -140,6 +166,11 @@ class ControlCycle {
   CycleStatus fault(std::uint32_t flag, int joint, const char* what, int err, CycleStatus status) noexcept;
   // Runs both estimators, their post-processing, the FTS chain and the reference.
   bool estimateForce(const RawInputs& in, const Vec2& tau_meas, const Vec2& dt, const DesiredState& desired) noexcept;
+  // The detection path, the events and the reaction (issue 19); true if a reaction began.
+  bool detectCollision(const Vec2& tau_meas, const Vec2& dt, const DesiredState& nominal) noexcept;
+  void react(CollisionReaction reaction) noexcept;
+  Vec2 retreatTarget(const Vec2& q) const noexcept;
+  ControlOutput complyOutput(const JointState& state) const noexcept;
   void record(const DesiredState& d, const DesiredState& nominal, const ControlOutput& out, const Vec2& volts,
               const Vec2& tau_meas, bool adapting) noexcept;
 
@@ -191,6 +222,24 @@ class ControlCycle {
   Vec3 f_main_ = Vec3::Zero(), f_shadow_ = Vec3::Zero();
   Vec3 f_reference_ = Vec3::Zero(), f_sensor_ = Vec3::Zero(), f_true_ = Vec3::Zero();
   Vec3 f_truth_projected_ = Vec3::Zero();
+
+  // Collisions (issue 19).
+  MomentumObserver detect_observer_;  // K_O collision.observer_gain_per_s, never held
+  CollisionDetector collision_;
+  Vec2 tau_detect_ = Vec2::Zero();
+  Vec3 f_detect_ = Vec3::Zero();
+  CollisionReaction reacting_ = CollisionReaction::kNone;
+  bool complying_ = false;
+  bool gated_ = false;
+  double gate_last_contact_s_ = -1e300;
+  bool truth_contact_ = false;
+  double truth_onset_s_ = 0.0;
+  static constexpr int kPathHistory = 512;  // the nominal path, every path_every_ cycles
+  Vec2 path_[kPathHistory];
+  int path_head_ = 0, path_count_ = 0;
+  std::uint64_t path_every_ = 15;
+  double planned_end_s_ = 0.0;  // the plan's duration, move-tos from arm.home_position_rad
+  SpscQueue<CollisionEvent>* collision_log_ = nullptr;
 
   // Compliance.
   Admittance admittance_;

@@ -37,6 +37,10 @@ struct ControlRecord {
   double q_nominal[kJoints];           // the trajectory before the admittance loop
   double deflection_m[3];              // admittance state x~ = x_d - x_n
   double f_compliance_n[3];            // the force the admittance loop used
+  // Collision detection (issue 19): the never-held observer and its force, and the level.
+  double tau_detect_nm[kJoints];
+  double f_detect_n[3];
+  std::int32_t contact_level;          // 0 none, 1 contact, 2 collision (latched)
 };
 static_assert(std::is_trivially_copyable_v<ControlRecord>);
 
@@ -63,7 +67,7 @@ struct ComplianceRecord {
 static_assert(std::is_trivially_copyable_v<ComplianceRecord>);
 
 // Operator commands (issue 5), passed to the control thread through an SPSC queue.
-enum class OperatorCommand : std::int32_t { kNone, kHold, kRetrain, kEstimate, kSaveParams, kStop };
+enum class OperatorCommand : std::int32_t { kNone, kHold, kRetrain, kEstimate, kSaveParams, kStop, kRecover };
 
 // What the control thread publishes for the supervisor (status line, `status` command).
 struct StatusRecord {
@@ -83,6 +87,14 @@ struct StatusRecord {
   std::uint64_t overruns;
   double last_wakeup_latency_us;
   double last_compute_us;
+  // Collision detection (issue 19): ContactLevel now, armed, the reaction running
+  // (CollisionReaction, 0 = none), adaptation frozen by the contact gate, events so far.
+  std::int32_t contact_level;
+  std::int32_t collision_armed;
+  std::int32_t reaction;
+  std::int32_t adaptation_gated;
+  std::int32_t collisions;
+  std::int32_t contacts;
 };
 static_assert(std::is_trivially_copyable_v<StatusRecord>);
 

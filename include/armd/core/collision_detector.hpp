@@ -1,0 +1,111 @@
+// Collision detection at two levels (issue 19), on a detection path that is never held.
+//
+// Inputs each cycle: the external joint torque tau_ext [N m] of a momentum observer that
+// runs without the reversal hold, its force f = (J^T)^+ tau_ext [N] (3-5), and the nominal
+// motion (dq_d, ddq_d), which says where the model is weaker.
+//
+//   contact     |tau_ext,i| > contact.joint_nm[i] or |f| > contact.cartesian_n: reported,
+//               clears itself after clear_s below every contact threshold.
+//   collision   the same against the collision thresholds: latched until recover().
+//
+// Each threshold is multiplied by accelerating_factor while the motion makes the model
+// weaker: for joint i while |ddq_d,i| >= accelerating_rad_s2 (inertia errors) or near a
+// velocity reversal, |dq_d,i| < reversal_velocity_rad_s with |ddq_d,i| >= a small floor
+// (stiction: the learned Coulomb step is least right there); for |f| while any joint is.
+// A level counts after debounce_s above its threshold without a break. Detection arms only
+// after arm_after_s in which the signal stayed below every contact threshold: at start
+// (the observer settles) and after recover().
+//
+// configure() validates; everything else is noexcept and allocation-free.
+#pragma once
+
+#include <cstdint>
+
+#include "armd/core/types.hpp"
+
+namespace armd {
+
+struct CollisionLevels {
+  Vec2 joint_nm = Vec2(2.0, 2.0);  // per joint [N m]
+  double cartesian_n = 5.0;        // |f| at the end effector [N]
+};
+
+struct CollisionSettings {
+  bool enabled = false;
+  CollisionLevels contact{Vec2(1.0, 1.0), 3.0};
+  CollisionLevels collision{Vec2(2.0, 2.0), 6.0};
+  double accelerating_factor = 2.0;      // thresholds x this where the model is weaker
+  double accelerating_rad_s2 = 0.5;      // |ddq_d| from here on: accelerating [rad/s^2]
+  double reversal_velocity_rad_s = 0.01; // |dq_d| below this while the joint accelerates: a reversal
+  double debounce_s = 0.001;             // above a threshold this long before it counts [s]
+  double clear_s = 0.2;                  // a contact clears after this long below [s]
+  double arm_after_s = 1.0;              // quiet this long before detection arms [s]
+  bool contact_only = false;             // every detection is a contact (nothing latches)
+};
+
+enum class ContactLevel : std::int32_t { kNone = 0, kContact = 1, kCollision = 2 };
+
+// Channels: 0, 1 the joints, 2, 3, 4 the x, y, z axis of the force (the largest component
+// of f when |f| crossed).
+constexpr int kCollisionChannelJoint1 = 0;
+constexpr int kCollisionChannelX = 2;
+
+struct CollisionEvent {
+  double t_s = 0.0;
+  ContactLevel level = ContactLevel::kNone;
+  std::int32_t channel = -1;
+  double value = 0.0;   // the channel's signal when the level was crossed [N m or N]
+  double peak = 0.0;    // its largest magnitude until the contact cleared [N m or N]
+  double threshold = 0.0;  // the threshold that was crossed
+};
+
+struct CollisionUpdate {
+  ContactLevel level = ContactLevel::kNone;  // now (a collision stays until recover())
+  bool new_contact = false;                   // this cycle began a contact event
+  bool new_collision = false;                 // this cycle latched a collision
+};
+
+class CollisionDetector {
+ public:
+  // False if a threshold is not positive, collision below contact, or a time negative.
+  bool configure(const CollisionSettings& settings, double rate_hz);
+  void reset() noexcept;  // disarmed, nothing latched
+
+  CollisionUpdate update(double t_s, const Vec2& tau_ext_nm, const Vec3& force_n, const Vec2& dq_desired,
+                         const Vec2& ddq_desired) noexcept;
+
+  // Unlatches a collision and disarms until arm_after_s of quiet. Nothing else re-arms.
+  void recover() noexcept;
+
+  bool armed() const { return armed_; }
+  ContactLevel level() const { return level_; }
+  bool latched() const { return level_ == ContactLevel::kCollision; }
+  // The event in progress or the last one (its peak grows until the contact clears).
+  const CollisionEvent& event() const { return event_; }
+  bool eventOpen() const { return event_open_; }
+  // Whether joint i's thresholds are raised (accelerating or near a reversal) now.
+  bool raised(int joint) const { return raised_[joint]; }
+
+ private:
+  // Largest ratio signal / threshold over the channels, and which channel.
+  double worstRatio(const CollisionLevels& levels, const Vec2& tau, const Vec3& f, int* channel,
+                    double* value, double* threshold) const noexcept;
+
+  CollisionSettings settings_;
+  long debounce_cycles_ = 3;
+  long clear_cycles_ = 600;
+  long arm_cycles_ = 3000;
+  bool armed_ = false;
+  long quiet_cycles_ = 0;
+  long contact_run_ = 0;
+  long collision_run_ = 0;
+  long below_run_ = 0;
+  ContactLevel level_ = ContactLevel::kNone;
+  bool event_open_ = false;
+  CollisionEvent event_;
+  bool raised_[kJoints] = {false, false};
+  Vec2 factor_ = Vec2::Ones();
+  double cartesian_factor_ = 1.0;
+};
+
+}  // namespace armd
