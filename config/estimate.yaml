@@ -121,6 +121,21 @@ safety:
   # swing 29 deg.
   max_tracking_error_rad: 0.05
 
+collision:                          # issue 19 (docs/config.md, "Collisions"); the same in the three tasks
+  enabled: true
+  contact_threshold: {joint_nm: [2.5, 1.5], cartesian_n: 9}
+  collision_threshold: {joint_nm: [3.0, 2.0], cartesian_n: 10}
+  raised: {factor: 3.0, accelerating_rad_s2: 0.5, reversal_velocity_rad_s: 0.01}
+  debounce_s: 0.001
+  clear_s: 0.2
+  arm_after_s: 1.0                  # the learned model is loaded: only the observer settles
+  observer_gain_per_s: 1000
+  observer_velocity_cutoff_hz: 100
+  reaction: none                    # contact is these tasks' job: reported, never reacted to
+  retreat: {distance_rad: 0.05, accel_rad_s2: 0.5}
+  comply: {damping_nm_s_rad: 5.0}
+  adaptation_gate: {source: sensor, holdoff_s: 1.0, sensor_n: 3.0}
+
 hal:
   backend: comedi                   # NI PCI-6025E + LS7184s through comedilib; JR3 (docs/rig.md)
   comedi:

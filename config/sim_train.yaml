@@ -71,6 +71,21 @@ params:
   load: ""
   save: ""
 
+collision:                          # issue 19 (docs/config.md, "Collisions"); the thresholds of sim_collision.yaml
+  enabled: true
+  contact_threshold: {joint_nm: [0.4, 0.4], cartesian_n: 2.5}
+  collision_threshold: {joint_nm: [0.5, 0.5], cartesian_n: 3.0}
+  raised: {factor: 1.5, accelerating_rad_s2: 0.5, reversal_velocity_rad_s: 0.01}
+  debounce_s: 0.001
+  clear_s: 0.2
+  arm_after_s: 30.0                 # quiet this long first: early in training the model is not yet learned
+  observer_gain_per_s: 1000
+  observer_velocity_cutoff_hz: 100
+  reaction: stop
+  retreat: {distance_rad: 0.05, accel_rad_s2: 0.5}
+  comply: {damping_nm_s_rad: 5.0}
+  adaptation_gate: {source: estimate, holdoff_s: 1.0, sensor_n: 3.0}
+
 hal:
   backend: sim
 

@@ -522,7 +522,7 @@ bool ControlCycle::detectCollision(const Vec2& tau_meas, const Vec2& dt, const D
 
   // The detection path: its own observer, never held, and its force by (3-5).
   const LearnedModel model{&controller_};
-  tau_detect_ = detect_observer_.update(model, estimator_.q(), estimator_.dq(), tau_meas, dt);
+  tau_detect_ = detect_observer_.update(model, estimator_.q(), estimator_.dq(), tau_meas, dt, nominal.dq, nominal.ddq);
   const Mat32 j = translationalJacobian(config_.arm.links, estimator_.q());
   const EstimatorSettings& est = config_.estimator;
   f_detect_ = transposePseudoInverse(j, est.post.pinv_min_singular_m, est.post.pinv_damping_m).value * tau_detect_;
