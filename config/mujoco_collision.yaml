@@ -1,0 +1,150 @@
+# Collision reflex on the MuJoCo plant (issue 19): as config/sim_collision.yaml -- train
+# 600 s, move to q0 = [-0.6, -pi], track (4-9) with the test gains -- but the obstacle is real:
+# the box geom `wall` of config/mujoco/pitch_roll.xml, placed across the path (the plane
+# through the tool point's position 5 s into the tracking, t = 612 s, facing against its
+# motion), in place from 608 s. Its contact with the tool's sphere is MuJoCo's (5e4 N/m,
+# 100 N s/m). Without the reflex the test gains press the tool into it.
+# Run: armd --config config/mujoco_collision.yaml
+armd_config: 1
+
+run:
+  name: mujoco_collision
+  rate_hz: 3000
+  dof: two
+  log_dir: logs/mujoco_collision
+  control_log_rate_hz: 100
+  params_log_period_s: 20
+
+arm:                                # SPEC 5, Table A.2
+  link_lengths_m: [0.194, 0.259]
+  gear_ratio: [161, 160]
+  encoder_counts_per_motor_rev: [36000, 36000]
+  torque_constant_nm_per_a: [0.0855, 0.0855]
+  current_monitor_a_per_v: [2.0, 2.0]
+  command_a_per_v: [0.5, 0.5]       # 10 V <-> 5 A
+  output_limit_v: [5.0, 5.0]
+  home_position_rad: [-1.1, -3.141592653589793]
+  soft_limit_rad: [1.3089969389957472, 15.707963267948966]   # 75 deg, 5 pi
+
+state_estimation:
+  velocity_smoothing: 0.3
+  glitch_accel_limit_rad_s2: 75
+  glitch_max_rereads: 4
+
+controller:
+  train: {kp: [5000, 5000], kd: [300, 300]}
+  test: {kp: [320000, 210000], kd: [1700, 1700]}
+  deadzone_phi: 0.001
+  gamma: [1000, 10, 1000, 10, 10, 10, 10, 1000, 1000]   # Table A.3: gamma1 = 1000, gamma2 = 10
+  initial_a_hat: [0, 0, 0, 0, 0, 0, 0, 0, 0]
+  rbf: {gamma_c: 3000, h: [10.5, 10.5], k_min: [-20, -20], k_max: [20, 20]}
+  hinge: {enabled: false}
+
+trajectory:
+  phases:
+    - name: approach
+      type: move_to
+      mode: train
+      target_rad: [-1.1, -3.141592653589793]
+      settle_s: 0.5
+    # (4-4) about q0 = [-1.1, -pi]. Joint 1's amplitudes are (4-4)'s 0.8 and 0.2 times
+    # 0.98: its peak velocity is then 0.950 rad/s, just inside RBF node 10 (10/10.5 =
+    # 0.952 rad/s). The unscaled (4-4) peaks at 0.969 rad/s, barely touching node 11, whose
+    # coefficient then sees hat weights below 0.18, stays under-trained and drags node 10
+    # with it: 8.3 % friction error at the edge instead of 3 %. The excitation measure of
+    # the two is the same to two digits (docs/training.md).
+    - name: train
+      type: sinusoids
+      mode: train
+      duration_s: 600
+      origin_rad: [-1.1, -3.141592653589793]
+      joint1: [{amplitude_rad: 0.784, frequency_hz: 0.1}, {amplitude_rad: 0.196, frequency_hz: 0.4}]
+      joint2: [{amplitude_rad: 0.5, frequency_hz: 0.25}]
+    - name: to_test_start
+      type: move_to
+      mode: test
+      target_rad: [-0.6, -3.141592653589793]
+      settle_s: 2.0
+    - name: tracking                 # (4-9) about q0 = [-0.6, -pi]; the obstacle at t = 612 s
+      type: sinusoids
+      mode: test
+      duration_s: 40
+      origin_rad: [-0.6, -3.141592653589793]
+      joint1: [{amplitude_rad: 0.4, frequency_hz: 0.05}]
+      joint2: [{amplitude_rad: 0.4, frequency_hz: 0.05}]
+
+excitation:
+  significant_parameters: [1, 3, 8, 9]
+  warn_min_eigenvalue: 0.001
+  warn_max_condition: 10000
+
+params:
+  load: ""
+  save: ""
+
+estimator:                          # SPEC 6 (docs/config.md)
+  enabled: true
+  main: residual                    # the thesis's estimator feeds the controller ...
+  shadow: momentum                  # ... the momentum observer runs beside it
+  filter: {order: 5, passband_ripple_db: 0.01, stopband_attenuation_db: 40, cutoff_hz: 20}
+  momentum: {gain_per_s: [150, 150], velocity_cutoff_hz: 100}   # 1/K_O = 6.7 ms
+  # The threshold and low-velocity average were the old rig's answer to stiction. The
+  # simulated arm of this config has smooth friction (3-8); both stay off here (see
+  # config/sim_estimate_hardware_like.yaml for where they matter).
+  threshold: {enabled: false, velocity_band_rad_s: [0.01, 0.02], torque_nm: [2.0, 1.0]}
+  low_velocity_average: {enabled: false, velocity_rad_s: 0.01, window_s: 1.0}
+  # Off on the idealised arm (no stiction, 0.25 N m friction): on, the main estimate's RMS is
+  # 0.246 / 0.262 / 0.230 N instead of 0.245 / 0.259 / 0.226 N (max the same). It is for the
+  # rig-like arm (config/sim_rig_estimate_dynamic.yaml).
+  reversal_hold: {enabled: false, velocity_rad_s: [0.006, 0.003], min_acceleration_rad_s2: 0.005, max_s: 0.5}
+  force_deadband_n: 0
+  reference: sim_truth              # scored against the true push, projected by (3-6)
+  score_rate_hz: 1000
+
+fts:                                # SPEC 7: the simulated JR3 is read and processed too
+  enabled: true
+  force_offset_n: [-10.0, 0.9, -20.0]
+  moment_offset_nm: [-0.5, -1.5, -0.3]
+  end_effector_weight_n: 4.2434
+  threshold_n: 4.0
+
+collision:                          # issue 19 (docs/config.md, "Collisions")
+  enabled: true
+  contact_threshold: {joint_nm: [0.4, 0.4], cartesian_n: 3.0}
+  collision_threshold: {joint_nm: [0.5, 0.5], cartesian_n: 3.5}
+  raised: {factor: 1.5, accelerating_rad_s2: 0.5, reversal_velocity_rad_s: 0.01}
+  debounce_s: 0.001
+  clear_s: 0.2
+  arm_after_s: 30.0                 # quiet this long first: early in training the model is not yet learned
+  observer_gain_per_s: 1000
+  observer_velocity_cutoff_hz: 100
+  reaction: stop
+  retreat: {distance_rad: 0.05, accel_rad_s2: 0.5}
+  comply: {damping_nm_s_rad: 5.0}
+  adaptation_gate: {source: sensor, holdoff_s: 1.0, sensor_n: 3.0}
+
+hal:
+  backend: mujoco
+
+mujoco:
+  model: config/mujoco/pitch_roll.xml
+  friction: model                   # damping 0.25 N m s/rad, frictionloss 0.25 N m per joint
+
+sim:                                # the sensor path shared with hal.backend sim
+  clock: virtual
+  seed: 1
+  substeps: 1
+  initial_position_rad: [-1.1, -3.141592653589793]
+  encoder: {initial_count: [16770000, 1000]}   # joint 1 rolls over 24 bits early in the run
+  current_monitor: {bits: 12, range_v: 5, noise_std_v: 0.002, gain_error: [0, 0]}
+  dac: {bits: 12, range_v: 10}
+  external_force:                   # the "hand": world frame, raised-cosine rise and fall
+    pushes: []
+  wall:                             # across the path: the tool point at 612 s, normal against the motion
+    enabled: true
+    active_from_s: 608.0            # in place once the arm tracks, 4 s before it gets there
+    point_m: [-0.19526, -0.10086, 0.23753]
+    normal: [0.396, 0.682, 0.615]
+    stiffness_n_m: 50000
+    damping_ns_m: 100
+  fts: {enabled: true, noise_std_n: 0.3}   # simulated JR3: SPEC 7 offsets, left-handed y
