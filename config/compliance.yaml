@@ -144,7 +144,7 @@ collision:                          # issue 19 (docs/config.md, "Collisions"); t
   enabled: true
   contact_threshold: {joint_nm: [2.5, 1.5], cartesian_n: 9}
   collision_threshold: {joint_nm: [3.0, 2.0], cartesian_n: 10}
-  raised: {factor: 3.0, accelerating_rad_s2: 0.5, reversal_velocity_rad_s: 0.01}
+  raised: {accelerating_factor: 3.0, reversal_factor: 3.0, accelerating_rad_s2: 0.5, reversal_velocity_rad_s: 0.01}
   debounce_s: 0.001
   clear_s: 0.2
   arm_after_s: 1.0                  # the learned model is loaded: only the observer settles

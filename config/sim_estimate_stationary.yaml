@@ -107,7 +107,7 @@ collision:                          # issue 19 (docs/config.md, "Collisions"); a
   enabled: true
   contact_threshold: {joint_nm: [0.4, 0.4], cartesian_n: 2.5}
   collision_threshold: {joint_nm: [0.5, 0.5], cartesian_n: 3.0}
-  raised: {factor: 1.5, accelerating_rad_s2: 0.5, reversal_velocity_rad_s: 0.01}
+  raised: {accelerating_factor: 1.5, reversal_factor: 1.0, accelerating_rad_s2: 0.5, reversal_velocity_rad_s: 0.01}
   debounce_s: 0.001
   clear_s: 0.2
   arm_after_s: 30.0                 # quiet this long first: early in training the model is not yet learned

@@ -126,7 +126,7 @@ collision:                          # issue 19 (docs/config.md, "Collisions")
   enabled: true
   contact_threshold: {joint_nm: [7.5, 4.5], cartesian_n: 100}   # joints only: see docs/config.md
   collision_threshold: {joint_nm: [8.5, 5.5], cartesian_n: 120}
-  raised: {factor: 1.5, accelerating_rad_s2: 0.5, reversal_velocity_rad_s: 0.01}
+  raised: {accelerating_factor: 1.5, reversal_factor: 1.5, accelerating_rad_s2: 0.5, reversal_velocity_rad_s: 0.01}
   debounce_s: 0.001
   clear_s: 0.2
   arm_after_s: 30.0                 # quiet this long first: early in training the model is not yet learned

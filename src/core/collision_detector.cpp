@@ -23,7 +23,7 @@ bool CollisionDetector::configure(const CollisionSettings& settings, double rate
       settings.collision.cartesian_n < settings.contact.cartesian_n) {
     return false;
   }
-  if (!(settings.accelerating_factor >= 1.0) || !(settings.accelerating_rad_s2 > 0.0) ||
+  if (!(settings.accelerating_factor >= 1.0) || !(settings.reversal_factor >= 1.0) || !(settings.accelerating_rad_s2 > 0.0) ||
       !(settings.reversal_velocity_rad_s >= 0.0) || !(settings.debounce_s >= 0.0) || !(settings.clear_s >= 0.0) ||
       !(settings.arm_after_s >= 0.0) || !(rate_hz > 0.0)) {
     return false;
@@ -89,8 +89,9 @@ CollisionUpdate CollisionDetector::update(double t_s, const Vec2& tau_ext_nm, co
   for (int i = 0; i < kJoints; ++i) {
     const double a = std::abs(ddq_desired[i]);
     const bool reversal = std::abs(dq_desired[i]) < settings_.reversal_velocity_rad_s && a >= kReversalMinAccelRadS2;
-    raised_[i] = a >= settings_.accelerating_rad_s2 || reversal;
-    factor_[i] = raised_[i] ? settings_.accelerating_factor : 1.0;
+    const bool accelerating = a >= settings_.accelerating_rad_s2;
+    factor_[i] = std::max(accelerating ? settings_.accelerating_factor : 1.0, reversal ? settings_.reversal_factor : 1.0);
+    raised_[i] = accelerating || reversal;
   }
   cartesian_factor_ = std::max(factor_[0], factor_[1]);
 

@@ -461,7 +461,8 @@ void readCollision(const YamlSection& s, bool fts_enabled, double rate_hz, Colli
     s.fail("collision_threshold", "must not be below collision.contact_threshold");
   }
   const YamlSection a = s.section("raised");
-  d.accelerating_factor = a.number("factor", d.accelerating_factor, Range::between(1.0, 100.0));
+  d.accelerating_factor = a.number("accelerating_factor", d.accelerating_factor, Range::between(1.0, 100.0));
+  d.reversal_factor = a.number("reversal_factor", d.reversal_factor, Range::between(1.0, 100.0));
   d.accelerating_rad_s2 = a.number("accelerating_rad_s2", d.accelerating_rad_s2, Range{0.0, 1e3, true});
   d.reversal_velocity_rad_s = a.number("reversal_velocity_rad_s", d.reversal_velocity_rad_s, Range::between(0.0, 10.0));
   a.finish();

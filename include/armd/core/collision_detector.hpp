@@ -8,10 +8,11 @@
 //               clears itself after clear_s below every contact threshold.
 //   collision   the same against the collision thresholds: latched until recover().
 //
-// Each threshold is multiplied by accelerating_factor while the motion makes the model
-// weaker: for joint i while |ddq_d,i| >= accelerating_rad_s2 (inertia errors) or near a
-// velocity reversal, |dq_d,i| < reversal_velocity_rad_s with |ddq_d,i| >= a small floor
-// (stiction: the learned Coulomb step is least right there); for |f| while any joint is.
+// Each threshold is raised while the motion makes the model weaker: for joint i by
+// accelerating_factor while |ddq_d,i| >= accelerating_rad_s2 (inertia errors), by
+// reversal_factor near a velocity reversal, |dq_d,i| < reversal_velocity_rad_s with
+// |ddq_d,i| >= a small floor (stiction: the learned Coulomb step is least right there), the
+// larger where both hold; for |f| by the larger of the two joints' factors.
 // A level counts after debounce_s above its threshold without a break. Detection arms only
 // after arm_after_s in which the signal stayed below every contact threshold: at start
 // (the observer settles) and after recover().
@@ -34,7 +35,8 @@ struct CollisionSettings {
   bool enabled = false;
   CollisionLevels contact{Vec2(1.0, 1.0), 3.0};
   CollisionLevels collision{Vec2(2.0, 2.0), 6.0};
-  double accelerating_factor = 2.0;      // thresholds x this where the model is weaker
+  double accelerating_factor = 2.0;      // thresholds x this while accelerating ...
+  double reversal_factor = 2.0;          // ... and x this near a velocity reversal
   double accelerating_rad_s2 = 0.5;      // |ddq_d| from here on: accelerating [rad/s^2]
   double reversal_velocity_rad_s = 0.01; // |dq_d| below this while the joint accelerates: a reversal
   double debounce_s = 0.001;             // above a threshold this long before it counts [s]
