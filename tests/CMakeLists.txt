@@ -13,6 +13,7 @@ add_executable(armd_core_tests
   core/test_elliptic_filter.cpp
   core/test_force_estimation.cpp
   core/test_admittance.cpp
+  core/test_collision_detector.cpp
 )
 target_link_libraries(armd_core_tests PRIVATE armd_core GTest::gtest GTest::gtest_main)
 target_compile_definitions(armd_core_tests PRIVATE ARMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -33,6 +34,7 @@ add_executable(armd_runtime_tests
   runtime/test_command_server.cpp
   runtime/test_inputs.cpp
   runtime/test_outputs.cpp
+  runtime/test_collision.cpp
 )
 target_link_libraries(armd_runtime_tests PRIVATE armd_app GTest::gtest GTest::gtest_main)
 target_compile_definitions(armd_runtime_tests PRIVATE

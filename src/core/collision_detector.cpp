@@ -25,18 +25,20 @@ bool CollisionDetector::configure(const CollisionSettings& settings, double rate
   }
   if (!(settings.accelerating_factor >= 1.0) || !(settings.reversal_factor >= 1.0) || !(settings.accelerating_rad_s2 > 0.0) ||
       !(settings.reversal_velocity_rad_s >= 0.0) || !(settings.debounce_s >= 0.0) || !(settings.clear_s >= 0.0) ||
-      !(settings.arm_after_s >= 0.0) || !(rate_hz > 0.0)) {
+      !(settings.arm_after_s >= 0.0) || !(settings.rearm_after_s >= 0.0) || !(rate_hz > 0.0)) {
     return false;
   }
   settings_ = settings;
   debounce_cycles_ = cyclesOf(settings.debounce_s, rate_hz);
   clear_cycles_ = cyclesOf(settings.clear_s, rate_hz);
   arm_cycles_ = settings.arm_after_s > 0.0 ? cyclesOf(settings.arm_after_s, rate_hz) : 0;
+  rearm_cycles_ = settings.rearm_after_s > 0.0 ? cyclesOf(settings.rearm_after_s, rate_hz) : 0;
   reset();
   return true;
 }
 
 void CollisionDetector::reset() noexcept {
+  needed_quiet_cycles_ = arm_cycles_;
   armed_ = arm_cycles_ == 0;
   quiet_cycles_ = 0;
   contact_run_ = collision_run_ = below_run_ = 0;
@@ -50,7 +52,8 @@ void CollisionDetector::reset() noexcept {
 
 void CollisionDetector::recover() noexcept {
   level_ = ContactLevel::kNone;
-  armed_ = arm_cycles_ == 0;
+  needed_quiet_cycles_ = rearm_cycles_;
+  armed_ = rearm_cycles_ == 0;
   quiet_cycles_ = 0;
   contact_run_ = collision_run_ = 0;
   event_open_ = false;
@@ -105,7 +108,7 @@ CollisionUpdate CollisionDetector::update(double t_s, const Vec2& tau_ext_nm, co
 
   if (!armed_) {  // arms after arm_after_s of quiet
     quiet_cycles_ = above_contact ? 0 : quiet_cycles_ + 1;
-    if (quiet_cycles_ >= arm_cycles_) armed_ = true;
+    if (quiet_cycles_ >= needed_quiet_cycles_) armed_ = true;
     out.level = level_;
     return out;
   }

@@ -14,8 +14,9 @@
 // |ddq_d,i| >= a small floor (stiction: the learned Coulomb step is least right there), the
 // larger where both hold; for |f| by the larger of the two joints' factors.
 // A level counts after debounce_s above its threshold without a break. Detection arms only
-// after arm_after_s in which the signal stayed below every contact threshold: at start
-// (the observer settles) and after recover().
+// after arm_after_s in which the signal stayed below every contact threshold at start (the
+// observer settles; in training, the model converges), and after rearm_after_s of it after
+// recover().
 //
 // configure() validates; everything else is noexcept and allocation-free.
 #pragma once
@@ -41,7 +42,8 @@ struct CollisionSettings {
   double reversal_velocity_rad_s = 0.01; // |dq_d| below this while the joint accelerates: a reversal
   double debounce_s = 0.001;             // above a threshold this long before it counts [s]
   double clear_s = 0.2;                  // a contact clears after this long below [s]
-  double arm_after_s = 1.0;              // quiet this long before detection arms [s]
+  double arm_after_s = 1.0;              // quiet this long before detection arms [s] ...
+  double rearm_after_s = 1.0;            // ... and after recover() (the model is as it was)
   bool contact_only = false;             // every detection is a contact (nothing latches)
 };
 
@@ -97,6 +99,8 @@ class CollisionDetector {
   long debounce_cycles_ = 3;
   long clear_cycles_ = 600;
   long arm_cycles_ = 3000;
+  long rearm_cycles_ = 3000;
+  long needed_quiet_cycles_ = 3000;  // arm_cycles_ or rearm_cycles_
   bool armed_ = false;
   long quiet_cycles_ = 0;
   long contact_run_ = 0;
