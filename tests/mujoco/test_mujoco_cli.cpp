@@ -126,5 +126,28 @@ TEST(CliMujoco, BrokenModelIsAConfigErrorNamingTheFileAndMovesNothing) {
   EXPECT_FALSE(test::exists(dir / "logs"));
 }
 
+// Issue 19: the MuJoCo wall box across the (4-9) path, its contact computed by MuJoCo.
+// Without the reflex the test gains press into it (200 N, then the safety stop); with it
+// the arm stops 3.7 ms after first touch at 17.6 N. Free tracking detects nothing.
+TEST(CliMujoco, TheCollisionReflexStopsAtARealObstacle) {
+  TempDir dir;
+  const auto off = runArmdBinary("--config config/mujoco_collision.yaml --set collision.enabled=false --log-dir " +
+                                 (dir / "off"));
+  EXPECT_EQ(off.exit_code, 4) << off.output;
+  const double peak_off = summaryOf(dir / "off")["collision"]["true_force_peak_n"].as<double>();
+  EXPECT_GT(peak_off, 150.0);
+  const auto on = runArmdBinary("--config config/mujoco_collision.yaml --log-dir " + (dir / "stop"));
+  ASSERT_EQ(on.exit_code, 0) << on.output;
+  const YAML::Node c = summaryOf(dir / "stop")["collision"];
+  EXPECT_EQ(c["count"].as<int>(), 1);
+  EXPECT_LE(c["latency_ms"].as<double>(), 20.0);
+  EXPECT_LE(c["true_force_peak_n"].as<double>(), 0.15 * peak_off);
+  const auto free_run = runArmdBinary("--config config/mujoco_collision.yaml --set sim.wall.enabled=false --log-dir " +
+                                      (dir / "free"));
+  ASSERT_EQ(free_run.exit_code, 0) << free_run.output;
+  const YAML::Node f = summaryOf(dir / "free")["collision"];
+  EXPECT_EQ(f["count"].as<int>() + f["contacts"].as<int>(), 0);  // training, validation, tracking
+}
+
 }  // namespace
 }  // namespace armd

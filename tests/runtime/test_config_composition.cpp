@@ -126,7 +126,10 @@ TEST(ConfigComposition, PlantsAndExperimentsRestateNothingTheControllerOrEstimat
   for (const std::string& f : experiments) {
     for (const auto& kv : fileTree(sourcePath(f))) {
       const std::string key = kv.first.Scalar();
-      EXPECT_TRUE(key == "armd_config" || key == "sim" || key == "run") << f << ": " << key;
+      EXPECT_TRUE(key == "armd_config" || key == "sim" || key == "run" || key == "collision") << f << ": " << key;
+      if (key == "collision") {  // whether contact is the run's job (issue 19), never the thresholds
+        for (const auto& r : kv.second) EXPECT_EQ(r.first.Scalar(), "reaction") << f << ": collision." << r.first;
+      }
       if (key == "run") {  // the duration and the names only
         for (const auto& r : kv.second) {
           const std::string k = r.first.Scalar();
@@ -170,6 +173,7 @@ TEST(ConfigComposition, RigConfigsShareOneControllerAndOneEstimatorBlock) {
   const YAML::Node estimate = fileTree(sourcePath("config/estimate.yaml"));
   for (const char* f : {"config/estimate_dynamic.yaml", "config/compliance.yaml"}) {
     EXPECT_EQ(emitted(fileTree(sourcePath(f))["estimator"]), emitted(estimate["estimator"])) << f;
+    EXPECT_EQ(emitted(fileTree(sourcePath(f))["collision"]), emitted(estimate["collision"])) << f;  // issue 19
   }
 }
 

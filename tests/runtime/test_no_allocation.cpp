@@ -86,6 +86,50 @@ TEST(ControlCycle, StepAllocatesNothing) {
   EXPECT_GT(cycle.flightRecorder().total(), 50 * cycle.flightRecorder().capacity());
 }
 
+// Collision reflexes (issue 19): detection, each reaction and recover,
+// with the control log at every cycle.
+TEST(ControlCycle, CollisionReactionsAndRecoverAllocateNothing) {
+  for (const char* reaction : {"stop", "comply", "retreat"}) {
+    LoadedConfig loaded;
+    loadConfig(std::string(ARMD_SOURCE_DIR) + "/config/sim_collision.yaml",
+               {"trajectory.phases.1.duration_s=50", "collision.arm_after_s=5", "run.control_log_rate_hz=3000",
+                std::string("collision.reaction=") + reaction,
+                "sim.external_force.pushes=[{start_s: 62, direction: [0.396, 0.682, 0.615], peak_n: 20, rise_s: 0.02, hold_s: 0.2}]"},
+               &loaded);
+    sim::SimBackend hal(sim::readSimSettings(simSection(loaded), loaded.config));
+    SpscQueue<ControlRecord> control_queue(1 << 12);
+    SpscQueue<ParamsRecord> params_queue(16);
+    SpscQueue<CollisionEvent> events(64);
+    ControlCycle cycle(loaded.config, hal, control_queue, params_queue);
+    cycle.setCollisionLog(&events);
+    std::string error;
+    ASSERT_TRUE(cycle.configure(&error)) << error;
+    cycle.start();
+    const std::uint64_t before = test::allocationCount();
+    bool recovered = false;
+    for (std::uint64_t k = 0; hal.timeS() < 66.0; ++k) {
+      {
+        test::CountingScope scope;
+        ASSERT_EQ(cycle.step(), CycleStatus::kRunning) << reaction << ": " << cycle.stats().fault_what;
+        if (!recovered && hal.timeS() > 64.0) recovered = cycle.applyCommand(OperatorCommand::kRecover);
+      }
+      ControlRecord r;
+      while (control_queue.tryPop(r)) {
+      }
+      ParamsRecord p;
+      while (params_queue.tryPop(p)) {
+      }
+    }
+    EXPECT_EQ(test::allocationCount() - before, 0u) << reaction << ": heap allocations inside ControlCycle::step()";
+    EXPECT_TRUE(recovered) << reaction;
+    EXPECT_EQ(cycle.stats().collisions, 1) << reaction;
+    int logged = 0;
+    CollisionEvent e;
+    while (events.tryPop(e)) ++logged;
+    EXPECT_GE(logged, 1) << reaction;  // the impact (and its contact, where it came first)
+  }
+}
+
 // The stop paths allocate nothing either: a deadline stop (stalled read) and a safety stop.
 // The rig's estimation configs on the rig-like plant (issue 17): the learned Coulomb step,
 // the dither and its cap, the windowed saturation monitor, by_motion friction, the

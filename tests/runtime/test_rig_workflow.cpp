@@ -101,6 +101,27 @@ void expectComplianceMusts(const YAML::Node& s) {
   EXPECT_FALSE(c["no_push_limit_cycle"]["limit_cycle"].as<bool>());
 }
 
+// Collisions (issue 19) with the rig's own settings: training, the estimation and
+// compliance runs report no collision (their pushes are contacts, not reacted to); free
+// (4-9) tracking detects nothing; the impact of config/experiments/collision.yaml is
+// stopped within 20 ms (14.3 ms; 15.0 ms in the second case).
+void expectCollisionMusts(const Case& c, const TempDir& dir, const std::string& learned,
+                          const std::vector<YAML::Node>& runs) {
+  for (const YAML::Node& s : runs) {
+    ASSERT_TRUE(s.IsMap());
+    EXPECT_EQ(s["collision"]["count"].as<int>(), 0) << s["config"];
+  }
+  EXPECT_EQ(runs[0]["collision"]["contacts"].as<int>(), 0);  // training: nothing at all
+  const YAML::Node free_run = runTask(c, "estimate_dynamic", "", dir / "free_tracking", learned);
+  ASSERT_TRUE(free_run.IsMap());
+  EXPECT_EQ(free_run["collision"]["count"].as<int>() + free_run["collision"]["contacts"].as<int>(), 0);
+  const YAML::Node hit = runTask(c, "estimate_dynamic", "config/experiments/collision.yaml", dir / "collision", learned);
+  ASSERT_TRUE(hit.IsMap());
+  EXPECT_EQ(hit["collision"]["count"].as<int>(), 1);
+  EXPECT_EQ(hit["collision"]["reaction"].as<std::string>(), "stop");
+  EXPECT_LE(hit["collision"]["latency_ms"].as<double>(), 20.0);
+}
+
 TEST(RigWorkflow, TheRigConfigsOnTheRigLikePlantMeetTheIssue) {
   TempDir dir;
   const Case c;
@@ -123,6 +144,7 @@ TEST(RigWorkflow, TheRigConfigsOnTheRigLikePlantMeetTheIssue) {
       runTask(c, "compliance", "config/experiments/compliance_push.yaml", dir / "compliance", learned);
   ASSERT_TRUE(compliance.IsMap());
   expectComplianceMusts(compliance);
+  expectCollisionMusts(c, dir, learned, {train, stationary, dynamic, compliance});
 }
 
 // The settings must hold where they were not chosen: a second seed on a plant that is not
@@ -157,6 +179,7 @@ TEST(RigWorkflow, TheSameSettingsHoldOnASecondCaseAndUnseenPushes) {
       runTask(c, "compliance", "config/experiments/compliance_push.yaml", dir / "compliance", learned);
   ASSERT_TRUE(compliance.IsMap());
   expectComplianceMusts(compliance);  // -12.9 %, 0.12 mm
+  expectCollisionMusts(c, dir, learned, {train, stationary, dynamic, compliance});
 }
 
 // The unseen dynamic schedule on the tuned plant: three of its eight pushes start within
