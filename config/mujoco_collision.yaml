@@ -112,12 +112,10 @@ collision:                          # issue 19 (docs/config.md, "Collisions")
   enabled: true
   contact_threshold: {joint_nm: [0.4, 0.4], cartesian_n: 3.0}
   collision_threshold: {joint_nm: [0.5, 0.5], cartesian_n: 3.5}
-  raised: {accelerating_factor: 1.5, reversal_factor: 1.0, accelerating_rad_s2: 0.5, reversal_velocity_rad_s: 0.01}
+  raised: {accelerating_factor: 1.5, reversal_factor: 1.5, accelerating_rad_s2: 0.5, reversal_velocity_rad_s: 0.01}
   debounce_s: 0.001
   clear_s: 0.2
   arm_after_s: 30.0                 # quiet this long first: early in training the model is not yet learned
-  observer_gain_per_s: 1000
-  observer_velocity_cutoff_hz: 100
   reaction: stop
   retreat: {distance_rad: 0.05, accel_rad_s2: 0.5}
   comply: {damping_nm_s_rad: 5.0}

@@ -117,8 +117,6 @@ collision:                          # issue 19 (docs/config.md, "Collisions"); a
   debounce_s: 0.001
   clear_s: 0.2
   arm_after_s: 30.0                 # quiet this long first: early in training the model is not yet learned
-  observer_gain_per_s: 1000
-  observer_velocity_cutoff_hz: 100
   reaction: none                    # contact is this run's job: reported, never reacted to
   retreat: {distance_rad: 0.05, accel_rad_s2: 0.5}
   comply: {damping_nm_s_rad: 5.0}

@@ -470,8 +470,8 @@ void readCollision(const YamlSection& s, bool fts_enabled, double rate_hz, Colli
   d.clear_s = s.number("clear_s", d.clear_s, Range::between(0.0, 60.0));
   d.arm_after_s = s.number("arm_after_s", d.arm_after_s, Range::between(0.0, 600.0));
   d.rearm_after_s = s.number("rearm_after_s", d.rearm_after_s, Range::between(0.0, 600.0));
-  c->observer_gain_per_s = s.number("observer_gain_per_s", std::min(c->observer_gain_per_s, 0.4 * rate_hz),
-                                    Range{0.0, 0.5 * rate_hz, true});
+  c->observer_gain_per_s = s.number("observer_gain_per_s", std::min(c->observer_gain_per_s, 0.5 * rate_hz),
+                                    Range{0.0, rate_hz, true});  // K_O dt <= 1
   c->observer_velocity_cutoff_hz =
       s.number("observer_velocity_cutoff_hz", std::min(c->observer_velocity_cutoff_hz, 0.3 * rate_hz),
                Range{0.0, 0.45 * rate_hz, true});

@@ -47,7 +47,7 @@ int waitExit(pid_t pid) {
 
 int countLines(const std::string& text) { return static_cast<int>(std::count(text.begin(), text.end(), '\n')); }
 
-// Checks that control.csv ends on a full line, that every row has all 60 columns and that
+// Checks that control.csv ends on a full line, that every row has all 66 columns and that
 // the data rows match summary.json's count; returns the number of data rows.
 int expectCompleteControlCsv(const std::string& path, const YAML::Node& summary) {
   const std::string csv = readFile(path);
@@ -57,7 +57,7 @@ int expectCompleteControlCsv(const std::string& path, const YAML::Node& summary)
   std::istringstream in(csv);
   int lines = 0;
   for (std::string line; std::getline(in, line); ++lines) {
-    EXPECT_EQ(std::count(line.begin(), line.end(), ','), 59) << "row " << lines;
+    EXPECT_EQ(std::count(line.begin(), line.end(), ','), 65) << "row " << lines;
   }
   EXPECT_EQ(lines - 1, summary["log"]["rows"].as<int>());
   return lines - 1;

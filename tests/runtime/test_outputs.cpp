@@ -275,7 +275,7 @@ TEST(CliOutputs, ASecondRunIntoTheSameDirectoryIsRefusedUnlessReplacing) {
             std::string::npos)
       << third.output;
   EXPECT_EQ(readFile(dir / "run/previous/learned_params.yaml"), learned);
-  EXPECT_EQ(test::wholeRows(dir / "run/control.csv", 60), 3000);
+  EXPECT_EQ(test::wholeRows(dir / "run/control.csv", 66), 3000);
   writeFile(dir / "run/summary.json", "{\"the user's\": true}\n");
   const auto fourth = runArmdBinary(kShortTraining + " --replace --log-dir " + dir / "run");
   EXPECT_EQ(fourth.exit_code, 2) << fourth.output;
@@ -449,7 +449,7 @@ TEST(CliOutputs, AWriteFailureMidRunKeepsControlAndTheLearnedParameters) {
   EXPECT_EQ(s["exit_code"].as<int>(), 5);
   EXPECT_EQ(s["exit_reason"].as<std::string>(), "completed");  // the run itself ended normally
   EXPECT_NEAR(s["sim_time_s"].as<double>(), 60.0, 0.01);
-  const int rows = test::wholeRows(dir / "run/control.csv", 60);
+  const int rows = test::wholeRows(dir / "run/control.csv", 66);
   EXPECT_EQ(rows, s["log"]["rows"].as<int>());
   EXPECT_GT(rows, 500);
   EXPECT_EQ(rows + s["log"]["rows_lost_to_write_errors"].as<int>(), 6000);  // 60 s at 100 Hz, none vanished

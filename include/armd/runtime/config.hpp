@@ -136,7 +136,7 @@ enum class ContactGate { kOff, kEstimate, kSensor };
 struct CollisionConfig {
   CollisionSettings detection;
   double observer_gain_per_s = 1000.0;  // the detection observer's K_O (no reversal hold)
-  double observer_velocity_cutoff_hz = 300.0;  // and its velocity low-pass (faster than the estimator's)
+  double observer_velocity_cutoff_hz = 100.0;  // and its velocity low-pass (faster than the estimator's)
   CollisionReaction reaction = CollisionReaction::kStop;
   double retreat_distance_rad = 0.05;
   double retreat_accel_rad_s2 = 0.5;
