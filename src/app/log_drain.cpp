@@ -49,11 +49,10 @@ void logCollisionEvent(const CollisionEvent& e, CollisionReaction reaction) {
   const bool joint = e.channel < kCollisionChannelX;
   const char* unit = joint ? "N m" : "N";
   if (e.level == ContactLevel::kCollision) {
-    static const char* kReactions[] = {"none", "stop", "comply", "retreat"};
     spdlog::warn("collision at t = {:.4f} s on {}: {:.2f} {} over the threshold {:.2f} {}; reaction {}, latched until "
                  "armd ctl recover",
                  e.t_s, collisionChannelName(e.channel), e.value, unit, e.threshold, unit,
-                 kReactions[static_cast<int>(reaction)]);
+                 collisionReactionName(reaction));
   } else {
     spdlog::info("contact at t = {:.4f} s on {}: {:.2f} {} over the threshold {:.2f} {}", e.t_s,
                  collisionChannelName(e.channel), e.value, unit, e.threshold, unit);

@@ -25,11 +25,9 @@ std::string statusReply(const StatusRecord& s, const SaveReport* save) {
   j["cycles"] = s.cycles;
   j["deadline_misses"] = s.deadline_misses;
   j["overruns"] = s.overruns;
-  static const char* kLevels[] = {"none", "contact", "collision"};
-  static const char* kReactions[] = {"none", "stop", "comply", "retreat"};
   j["collision"] = {{"armed", s.collision_armed != 0},
-                    {"level", kLevels[std::clamp(s.contact_level, 0, 2)]},
-                    {"reaction", kReactions[std::clamp(s.reaction, 0, 3)]},
+                    {"level", contactLevelName(static_cast<ContactLevel>(s.contact_level))},
+                    {"reaction", collisionReactionName(static_cast<CollisionReaction>(s.reaction))},
                     {"adaptation_gated", s.adaptation_gated != 0},
                     {"collisions", s.collisions},
                     {"contacts", s.contacts}};

@@ -279,12 +279,10 @@ const char* statusReason(CycleStatus s) {
 nlohmann::ordered_json collisionJson(const RunSummaryInputs& in) {
   const CollisionConfig& cc = in.cfg.collision;
   const CycleStats& st = in.cycle.stats();
-  static const char* kReactions[] = {"none", "stop", "comply", "retreat"};
-  static const char* kGates[] = {"off", "estimate", "sensor"};
   nlohmann::ordered_json j;
   j["enabled"] = cc.detection.enabled;
-  j["reaction"] = kReactions[static_cast<int>(cc.reaction)];
-  j["adaptation_gate"] = kGates[static_cast<int>(cc.gate)];
+  j["reaction"] = collisionReactionName(cc.reaction);
+  j["adaptation_gate"] = contactGateName(cc.gate);
   j["count"] = st.collisions;
   j["contacts"] = st.contacts;
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -301,7 +299,7 @@ nlohmann::ordered_json collisionJson(const RunSummaryInputs& in) {
     }
     nlohmann::ordered_json ev;
     ev["t_s"] = e.t_s;
-    ev["level"] = collision ? "collision" : "contact";
+    ev["level"] = contactLevelName(e.level);
     ev["joint_or_axis"] = collisionChannelName(e.channel);
     ev["value"] = e.value;
     ev["threshold"] = e.threshold;

@@ -17,6 +17,15 @@ bool levelsValid(const CollisionLevels& l) {
 
 }  // namespace
 
+const char* contactLevelName(ContactLevel level) {
+  switch (level) {
+    case ContactLevel::kContact: return "contact";
+    case ContactLevel::kCollision: return "collision";
+    case ContactLevel::kNone: break;
+  }
+  return "none";
+}
+
 bool CollisionDetector::configure(const CollisionSettings& settings, double rate_hz) {
   if (!levelsValid(settings.contact) || !levelsValid(settings.collision)) return false;
   if ((settings.collision.joint_nm - settings.contact.joint_nm).minCoeff() < 0.0 ||

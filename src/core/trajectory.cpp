@@ -1,5 +1,6 @@
 #include "armd/core/trajectory.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace armd {
@@ -71,6 +72,28 @@ DesiredState sampleMoveTo(const PhaseSpec& phase, const Vec2& start, double t) {
   bangBang(start[0], phase.target_rad[0], phase.accel_rad_s2, t, &d.q[0], &d.dq[0], &d.ddq[0]);
   bangBang(start[1], phase.target_rad[1], phase.accel_rad_s2, t - t1, &d.q[1], &d.dq[1], &d.ddq[1]);
   return d;
+}
+
+double plannedDuration(const PhasePlan& plan, const Vec2& start) {
+  double total = 0.0;
+  Vec2 from = start;
+  for (int i = 0; i < plan.count; ++i) {
+    const PhaseSpec& p = plan.phases[i];
+    if (p.type == PhaseType::kMoveTo) {
+      total += moveToDuration(p, from);
+      from = p.target_rad;
+    } else {
+      total += p.duration_s;
+      if (p.type == PhaseType::kSinusoids) {
+        PhaseSpec shifted = p;
+        if (!p.has_origin) shifted.origin_rad = from;
+        from = sampleSinusoids(shifted, std::min(p.duration_s, 1e9)).q;
+      } else if (p.has_target) {
+        from = p.target_rad;
+      }
+    }
+  }
+  return total;
 }
 
 double lineDuration(const PhaseSpec& phase, const Vec2& start) {

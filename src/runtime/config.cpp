@@ -500,6 +500,25 @@ void readCollision(const YamlSection& s, bool fts_enabled, double rate_hz, Colli
 
 }  // namespace
 
+const char* collisionReactionName(CollisionReaction reaction) {
+  switch (reaction) {
+    case CollisionReaction::kStop: return "stop";
+    case CollisionReaction::kComply: return "comply";
+    case CollisionReaction::kRetreat: return "retreat";
+    case CollisionReaction::kNone: break;
+  }
+  return "none";
+}
+
+const char* contactGateName(ContactGate gate) {
+  switch (gate) {
+    case ContactGate::kEstimate: return "estimate";
+    case ContactGate::kSensor: return "sensor";
+    case ContactGate::kOff: break;
+  }
+  return "off";
+}
+
 std::string phaseTypeName(PhaseType type) {
   switch (type) {
     case PhaseType::kLine: return "line";

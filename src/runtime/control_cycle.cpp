@@ -97,24 +97,7 @@ bool ControlCycle::configure(std::string* error) {
     }
   }
   // In virtual time a reaction's hold ends the run when the plan would have ended.
-  planned_end_s_ = 0.0;
-  Vec2 from = config_.arm.home_position_rad;
-  for (int i = 0; i < config_.plan.count; ++i) {
-    const PhaseSpec& p = config_.plan.phases[i];
-    if (p.type == PhaseType::kMoveTo) {
-      planned_end_s_ += moveToDuration(p, from);
-      from = p.target_rad;
-    } else {
-      planned_end_s_ += p.duration_s;
-      if (p.type == PhaseType::kSinusoids) {
-        PhaseSpec shifted = p;
-        if (!p.has_origin) shifted.origin_rad = from;
-        from = sampleSinusoids(shifted, std::min(p.duration_s, 1e9)).q;
-      } else if (p.has_target) {
-        from = p.target_rad;
-      }
-    }
-  }
+  planned_end_s_ = plannedDuration(config_.plan, config_.arm.home_position_rad);
   path_every_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(rate / 200.0)));
   sample_deadlines_.configure(deadlineLimits(config_.realtime));
   recorder_.configure(static_cast<std::size_t>(std::ceil(kFlightRecorderS * rate)));

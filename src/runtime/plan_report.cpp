@@ -107,7 +107,7 @@ PlanReport analyzePlan(const Config& config) {
     t += duration;
     position = end;
   }
-  report.planned_duration_s = t;
+  report.planned_duration_s = plannedDuration(config.plan, config.arm.home_position_rad);
   std::string sig;
   for (int k : config.excitation.significant) sig += (sig.empty() ? "a" : ", a") + std::to_string(k + 1);
   for (const PhaseExcitation& pe : report.excitation) {

@@ -8,13 +8,10 @@
 #include <algorithm>
 #include <cmath>
 #include <vector>
-#include <memory>
 #include <string>
 
+#include "../support/sim_cycle_rig.hpp"
 #include "../support/test_util.hpp"
-#include "armd/runtime/control_cycle.hpp"
-#include "sim/sim_backend.hpp"
-#include "sim/sim_config.hpp"
 
 namespace armd {
 namespace {
@@ -133,25 +130,16 @@ TEST(GatedTraining, APushDuringTrainingIsNotLearned) {
 }
 
 // The control cycle on the idealised plant in virtual time, for the reactions and recover.
-struct CycleRig {
-  LoadedConfig loaded;
-  std::unique_ptr<sim::SimBackend> hal;
-  SpscQueue<ControlRecord> control_queue{1 << 16};
-  SpscQueue<ParamsRecord> params_queue{64};
-  std::unique_ptr<ControlCycle> cycle;
+struct CycleRig : test::SimCycleRig {
   double max_qd_step = 0.0;   // largest step of the logged desired position [rad]
   std::vector<double> tau_steps;  // |step| of the command [N m] between rows, every cycle
   Vec2 last_q = Vec2::Zero();
 
-  explicit CycleRig(const std::vector<std::string>& sets) {
+  explicit CycleRig(const std::vector<std::string>& sets) : SimCycleRig("config/sim_collision.yaml", withFastLog(sets)) {}
+  static std::vector<std::string> withFastLog(const std::vector<std::string>& sets) {
     std::vector<std::string> all = {"run.control_log_rate_hz=3000"};
     all.insert(all.end(), sets.begin(), sets.end());
-    loadConfig(test::sourcePath("config/sim_collision.yaml"), all, &loaded);
-    hal = std::make_unique<sim::SimBackend>(sim::readSimSettings(simSection(loaded), loaded.config));
-    cycle = std::make_unique<ControlCycle>(loaded.config, *hal, control_queue, params_queue);
-    std::string error;
-    EXPECT_TRUE(cycle->configure(&error)) << error;
-    cycle->start();
+    return all;
   }
   void runUntil(double t, bool measure_steps = false) {
     Vec2 prev_qd(NAN, NAN), prev_tau(NAN, NAN);

@@ -6,29 +6,16 @@
 #include <sstream>
 
 #include "armd/runtime/control_cycle.hpp"
+#include "../support/sim_cycle_rig.hpp"
 #include "../support/test_util.hpp"
-#include "sim/sim_config.hpp"
 
 namespace armd {
 namespace {
 
 // A ControlCycle on the simulated arm, driven in virtual time with the logger's part done
 // inline.
-struct SimRig {
-  LoadedConfig loaded;
-  std::unique_ptr<sim::SimBackend> hal;
-  SpscQueue<ControlRecord> control_queue{1 << 16};
-  SpscQueue<ParamsRecord> params_queue{64};
-  std::unique_ptr<ControlCycle> cycle;
-
-  SimRig(const std::string& config, const std::vector<std::string>& sets) {
-    loadConfig(test::sourcePath(config), sets, &loaded);
-    hal = std::make_unique<sim::SimBackend>(sim::readSimSettings(simSection(loaded), loaded.config));
-    cycle = std::make_unique<ControlCycle>(loaded.config, *hal, control_queue, params_queue);
-    std::string error;
-    EXPECT_TRUE(cycle->configure(&error)) << error;
-    cycle->start();
-  }
+struct SimRig : test::SimCycleRig {
+  using SimCycleRig::SimCycleRig;
 
   // Runs until simulated time t or a stop; returns the largest step of the logged desired
   // position [rad].

@@ -48,6 +48,7 @@ struct CollisionSettings {
 };
 
 enum class ContactLevel : std::int32_t { kNone = 0, kContact = 1, kCollision = 2 };
+const char* contactLevelName(ContactLevel level);  // "none", "contact", "collision"
 
 // Channels: 0, 1 the joints, 2, 3, 4 the x, y, z axis of the force (the largest component
 // of f when |f| crossed).

@@ -61,6 +61,10 @@ double moveToDuration(const PhaseSpec& phase, const Vec2& start);
 // Desired state of a move-to from `start` at time t since the phase began.
 DesiredState sampleMoveTo(const PhaseSpec& phase, const Vec2& start, double t_s);
 
+// The plan's duration [s] run from `start`: each move-to from where the previous phase
+// ends (kUntilStopped or more if a hold lasts until stopped).
+double plannedDuration(const PhasePlan& plan, const Vec2& start);
+
 // A line from `start` to phase.target_rad: its duration including settle_s, and its state.
 double lineDuration(const PhaseSpec& phase, const Vec2& start);
 DesiredState sampleLine(const PhaseSpec& phase, const Vec2& start, double t_s);

@@ -133,6 +133,10 @@ struct ComplianceSettings {
 enum class CollisionReaction { kNone, kStop, kComply, kRetreat };
 enum class ContactGate { kOff, kEstimate, kSensor };
 
+// "none", "stop", "comply", "retreat"; "off", "estimate", "sensor" (as the YAML spells them).
+const char* collisionReactionName(CollisionReaction reaction);
+const char* contactGateName(ContactGate gate);
+
 struct CollisionConfig {
   CollisionSettings detection;
   double observer_gain_per_s = 1000.0;  // the detection observer's K_O (no reversal hold)
