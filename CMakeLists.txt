@@ -62,9 +62,6 @@ add_library(armd_runtime STATIC
   src/runtime/outputs.cpp
   src/runtime/timing_histogram.cpp
   src/runtime/plan_report.cpp
-  src/runtime/force_scoring.cpp
-  src/runtime/compliance_scoring.cpp
-  src/runtime/training_scoring.cpp
   src/runtime/realtime_loop.cpp
   src/runtime/command_server.cpp
   src/runtime/input_file.cpp
@@ -74,6 +71,16 @@ add_library(armd_runtime STATIC
 target_include_directories(armd_runtime PUBLIC include)
 target_link_libraries(armd_runtime PUBLIC armd_core yaml-cpp spdlog::spdlog Threads::Threads)
 target_compile_definitions(armd_runtime PUBLIC ARMD_VERSION="${PROJECT_VERSION}")
+
+# Scoring (issue 20): what a run achieved, computed on the logger side from the records
+# the cycle streams; never called from the control cycle.
+add_library(armd_scoring STATIC
+  src/scoring/cycle_scoring.cpp
+  src/scoring/force_scoring.cpp
+  src/scoring/compliance_scoring.cpp
+  src/scoring/training_scoring.cpp
+)
+target_link_libraries(armd_scoring PUBLIC armd_runtime)
 
 # --- drivers: HAL backends. ---------------------------------------------------
 add_library(armd_sim STATIC drivers/sim/plant.cpp drivers/sim/sensor_path.cpp drivers/sim/sim_backend.cpp drivers/sim/sim_config.cpp drivers/sim/external_force.cpp)
@@ -110,7 +117,7 @@ add_library(armd_app STATIC
   src/app/summary.cpp
 )
 target_include_directories(armd_app PUBLIC include drivers)
-target_link_libraries(armd_app PUBLIC armd_runtime armd_sim PRIVATE nlohmann_json::nlohmann_json CLI11::CLI11)
+target_link_libraries(armd_app PUBLIC armd_runtime armd_scoring armd_sim PRIVATE nlohmann_json::nlohmann_json CLI11::CLI11)
 if(TARGET armd_comedi_real)
   target_link_libraries(armd_app PUBLIC armd_comedi_real)
   target_compile_definitions(armd_app PRIVATE ARMD_HAVE_COMEDI)

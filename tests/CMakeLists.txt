@@ -68,6 +68,10 @@ if(ARMD_BUILD_BENCH)
   if(TARGET armd_mujoco)
     target_compile_definitions(armd_bench PRIVATE ARMD_BENCH_MUJOCO)
   endif()
+  # The whole 600 s training run: armd against its plant and controller alone (issue 20).
+  add_executable(armd_bench_training_run bench/bench_training_run.cpp)
+  target_link_libraries(armd_bench_training_run PRIVATE armd_app benchmark::benchmark)
+  target_compile_definitions(armd_bench_training_run PRIVATE ARMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 
 if(ARMD_WITH_COMEDI AND EXISTS ${PROJECT_SOURCE_DIR}/tests/comedi/CMakeLists.txt)

@@ -295,6 +295,7 @@ int execute(RunContext& ctx) {
   cycle.setEstimateLog(&queues.estimates);
   cycle.setComplianceLog(&queues.compliance);
   cycle.setCollisionLog(&queues.collisions);
+  cycle.setScoreLog(&queues.scores, &queues.score_models);
   if (!cycle.configure(&error)) throw ConfigError(cfg.source_file + ": " + error);
   if (ctx.has_learned) applyLearnedParams(ctx.learned, cfg.params.load, &cycle.controller());
   LogDirectory dir;

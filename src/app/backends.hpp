@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "armd/core/types.hpp"
-#include "armd/runtime/compliance_scoring.hpp"
+#include "armd/scoring/compliance_scoring.hpp"
 #include "armd/runtime/config.hpp"
 #include "armd/runtime/hal.hpp"
 #include "sim/plant.hpp"

@@ -33,6 +33,8 @@ LogDrain::LogDrain(LogDirectory& dir, const Config& cfg, LogQueues& queues)
     lattice_[i] = cfg.controller.rbf[i];
     node_count_[i] = lattice_[i].nodeCount();
   }
+  std::string error;
+  if (!cycle_scorer_.configure(cfg, &error)) throw ConfigError(error);
   control_csv_.open(createOrThrow(dir, "control.csv"), dir.path() + "/control.csv", controlCsvHeader());
   params_csv_.open(createOrThrow(dir, "params.csv"), dir.path() + "/params.csv", paramsCsvHeader(lattice_));
   if (control_csv_.failed() || params_csv_.failed()) throw ConfigError(writeFailures());
@@ -61,7 +63,12 @@ void logCollisionEvent(const CollisionEvent& e, CollisionReaction reaction) {
 
 void LogDrain::drainOnce() {
   ControlRecord rec;
-  while (queues_.control.tryPop(rec)) control_csv_.writeControl(rec);
+  while (queues_.control.tryPop(rec)) {
+    completeControlRecord(cfg_, &rec);
+    control_csv_.writeControl(rec);
+  }
+  CycleScoreRecord score;
+  while (queues_.scores.tryPop(score)) cycle_scorer_.add(score, queues_.score_models);
   ParamsRecord prec;
   while (queues_.params.tryPop(prec)) {
     params_csv_.writeParams(prec, node_count_);
@@ -69,6 +76,7 @@ void LogDrain::drainOnce() {
   }
   EstimateRecord erec;
   while (queues_.estimates.tryPop(erec)) {
+    completeEstimateRecord(cfg_, &erec);
     main_score_.add(erec);
     shadow_score_.add(erec);
     ++estimate_samples_;
@@ -85,6 +93,7 @@ void LogDrain::drainOnce() {
   while (queues_.collisions.tryPop(ev)) logCollisionEvent(ev, cfg_.collision.reaction);
   ComplianceRecord crec;
   while (queues_.compliance.tryPop(crec)) {
+    completeComplianceRecord(cfg_, &crec);
     if (compliance_.size() < kMaxComplianceRecords) compliance_.push_back(crec);
     else ++compliance_dropped_;
   }

@@ -12,7 +12,8 @@
 
 #include "armd/core/collision_detector.hpp"
 #include "armd/runtime/config.hpp"
-#include "armd/runtime/force_scoring.hpp"
+#include "armd/scoring/cycle_scoring.hpp"
+#include "armd/scoring/force_scoring.hpp"
 #include "armd/runtime/log_dir.hpp"
 #include "armd/runtime/outputs.hpp"
 #include "armd/runtime/records.hpp"
@@ -27,9 +28,17 @@ struct LogQueues {
   SpscQueue<EstimateRecord> estimates{1 << 14};
   SpscQueue<ComplianceRecord> compliance{1 << 12};
   SpscQueue<CollisionEvent> collisions{256};  // one log line each (summary.json lists them too)
+  SpscQueue<CycleScoreRecord> scores{1 << 15};      // every cycle: about 10 s at 3 kHz
+  SpscQueue<ParamsRecord> score_models{16};   // the frozen model, one per validation phase
 
   std::uint64_t dropped() const {
-    return control.dropped() + params.dropped() + estimates.dropped() + compliance.dropped();
+    return control.dropped() + params.dropped() + estimates.dropped() + compliance.dropped() + scores.dropped();
+  }
+  // In virtual time the cycle waits for the logger rather than lose a record: true while
+  // any queue is fuller than half (records per drain are far fewer than half of each).
+  bool backlogged() const {
+    return 2 * control.sizeApprox() > control.capacity() || 2 * estimates.sizeApprox() > estimates.capacity() ||
+           2 * compliance.sizeApprox() > compliance.capacity() || 2 * scores.sizeApprox() > scores.capacity();
   }
 };
 
@@ -53,6 +62,7 @@ class LogDrain {
 
   void drainOnce();
   void startThread(double period_ms);
+  bool backlogged() const { return queues_.backlogged(); }
   void stopThread();
   void flush();
 
@@ -64,6 +74,8 @@ class LogDrain {
   ForceScore shadowTruthScore() const { return shadow_truth_score_.result(); }
   std::uint64_t estimateSamples() const { return estimate_samples_; }
   const std::vector<ComplianceRecord>& compliance() const { return compliance_; }
+  // The cycle scorer's results (read after the logger has stopped).
+  const CycleScores& cycleScores() const { return cycle_scorer_.scores(); }
   std::uint64_t complianceDropped() const { return compliance_dropped_; }
   std::uint64_t controlRows() const { return control_csv_.rows(); }
   std::uint64_t paramsRows() const { return params_csv_.rows(); }
@@ -108,6 +120,7 @@ class LogDrain {
   std::uint64_t estimate_samples_ = 0;
   std::uint64_t truth_samples_ = 0;
   std::vector<ComplianceRecord> compliance_;
+  CycleScorer cycle_scorer_;
   std::uint64_t compliance_dropped_ = 0;
   std::thread thread_;
   std::atomic<bool> running_{false};

@@ -63,14 +63,20 @@ RunOutcome VirtualClockRun::run(const std::string& backend_name, const std::stri
   RunOutcome out;
   const double period_us = 1e6 / cfg_.run.rate_hz;
   double next_progress_s = 60.0;
+  // The logger (CSV formatting, scoring) on its own thread, as in real time; this thread
+  // runs the cycle and waits for the logger only when a queue is half full, so that no
+  // record is ever dropped (at most 1024 cycles' records arrive between two checks).
+  logs_.startThread(kVirtualLoggerPeriodMs);
+  double last_s = monotonicS();  // one clock read per cycle: the end of one is the start of the next
   while (out.status == CycleStatus::kRunning) {
-    const double t0 = monotonicS();
     out.status = cycle_.step();
-    const double us = (monotonicS() - t0) * 1e6;
+    const double now_s = monotonicS();
+    const double us = (now_s - last_s) * 1e6;
+    last_s = now_s;
     compute_us_.add(us);
     if (us > period_us) ++overruns_;
     if ((cycle_.stats().cycles & 1023) == 0) {
-      logs_.drainOnce();
+      while (logs_.backlogged()) std::this_thread::sleep_for(std::chrono::microseconds(200));
       if (pendingSignal() != 0) {
         out.signal_number = pendingSignal();
         cycle_.safeStop();
@@ -82,8 +88,10 @@ RunOutcome VirtualClockRun::run(const std::string& backend_name, const std::stri
                      cycle_.phase(), a[0], a[2], a[7], a[8]);
         next_progress_s += 60.0;
       }
+      last_s = monotonicS();  // the wait and the progress line are not the cycle's
     }
   }
+  logs_.stopThread();  // its last drain takes what is left
   // The cycle's deadline check on the sample clock (a stalled read or an overrun).
   out.deadline_stop = out.status == CycleStatus::kSafetyStop && (cycle_.stats().faults & kFaultDeadline) != 0;
   if (out.deadline_stop) out.stop_detail = "deadline policy: " + faultText(cycle_.stats());

@@ -27,10 +27,13 @@ double monotonicS();
 
 class VirtualClockRun {
  public:
+  static constexpr double kVirtualLoggerPeriodMs = 1.0;
   VirtualClockRun(const Config& cfg, ControlCycle& cycle, LogDrain& logs) : cfg_(cfg), cycle_(cycle), logs_(logs) {}
   RunOutcome run(const std::string& backend_name, const std::string& log_dir);
 
-  const TimingHistogram& computeUs() const { return compute_us_; }  // includes the simulated plant
+  // Per cycle, end to end (one clock read per cycle): the cycle, the simulated plant and the
+  // loop's own bookkeeping.
+  const TimingHistogram& computeUs() const { return compute_us_; }
   std::uint64_t overruns() const { return overruns_; }
 
  private:

@@ -12,9 +12,9 @@
 #include <vector>
 
 #include "armd/core/arm_model.hpp"
-#include "armd/runtime/compliance_scoring.hpp"
-#include "armd/runtime/force_scoring.hpp"
-#include "armd/runtime/training_scoring.hpp"
+#include "armd/scoring/compliance_scoring.hpp"
+#include "armd/scoring/force_scoring.hpp"
+#include "armd/scoring/training_scoring.hpp"
 
 namespace armd {
 
@@ -97,14 +97,15 @@ ModelScores modelScores(const RunSummaryInputs& in) {
       s.hinge_negative_pct.push_back(fc > 0.0 ? -100.0 * c.hinge(i).negative() / fc : std::nan(""));
     }
   }
+  const CycleScores& sc = in.logs.cycleScores();
   double err_sq[kJoints] = {0, 0}, cmd_sq[kJoints] = {0, 0}, err_lp_sq[kJoints] = {0, 0}, cmd_lp_sq[kJoints] = {0, 0};
   for (int p = 0; p < kMaxPhases; ++p) {
-    s.validation_samples += st.validation_samples[p];
+    s.validation_samples += sc.validation_samples[p];
     for (int i = 0; i < kJoints; ++i) {
-      err_sq[i] += st.validation_error_sq_sum[p][i];
-      cmd_sq[i] += st.validation_command_sq_sum[p][i];
-      err_lp_sq[i] += st.validation_error_lowpass_sq_sum[p][i];
-      cmd_lp_sq[i] += st.validation_command_lowpass_sq_sum[p][i];
+      err_sq[i] += sc.validation_error_sq_sum[p][i];
+      cmd_sq[i] += sc.validation_command_sq_sum[p][i];
+      err_lp_sq[i] += sc.validation_error_lowpass_sq_sum[p][i];
+      cmd_lp_sq[i] += sc.validation_command_lowpass_sq_sum[p][i];
     }
   }
   for (int i = 0; i < kJoints; ++i) {
@@ -279,6 +280,7 @@ const char* statusReason(CycleStatus s) {
 nlohmann::ordered_json collisionJson(const RunSummaryInputs& in) {
   const CollisionConfig& cc = in.cfg.collision;
   const CycleStats& st = in.cycle.stats();
+  const CycleScores& sc = in.logs.cycleScores();
   nlohmann::ordered_json j;
   j["enabled"] = cc.detection.enabled;
   j["reaction"] = collisionReactionName(cc.reaction);
@@ -290,7 +292,7 @@ nlohmann::ordered_json collisionJson(const RunSummaryInputs& in) {
   nlohmann::ordered_json events = nlohmann::ordered_json::array();
   for (int k = 0; k < st.collision_event_count; ++k) {
     const CollisionEvent& e = st.collision_events[k];
-    const double onset = st.collision_onset_s[k];
+    const double onset = sc.collision_onset_s[k];
     const double latency = std::isfinite(onset) ? 1e3 * (e.t_s - onset) : nan;
     const bool collision = e.level == ContactLevel::kCollision;
     if (collision && !std::isfinite(first_s)) {
@@ -313,12 +315,12 @@ nlohmann::ordered_json collisionJson(const RunSummaryInputs& in) {
   j["events_not_listed"] = st.collision_events_dropped;
   j["recoveries"] = st.recoveries;
   // The largest true contact force of the run (simulation; null on the rig).
-  j["true_force_peak_n"] = in.truth != nullptr ? st.true_force_peak_n : nan;
+  j["true_force_peak_n"] = in.truth != nullptr ? sc.true_force_peak_n : nan;
   j["adaptation_gated_cycles"] = st.gated_cycles;
-  j["quiet_max"] = {{"joint_nm", {st.quiet_max_joint_nm[0][0], st.quiet_max_joint_nm[0][1]}},
-                    {"cartesian_n", st.quiet_max_cartesian_n[0]},
-                    {"raised_joint_nm", {st.quiet_max_joint_nm[1][0], st.quiet_max_joint_nm[1][1]}},
-                    {"raised_cartesian_n", st.quiet_max_cartesian_n[1]}};
+  j["quiet_max"] = {{"joint_nm", {sc.quiet_max_joint_nm[0][0], sc.quiet_max_joint_nm[0][1]}},
+                    {"cartesian_n", sc.quiet_max_cartesian_n[0]},
+                    {"raised_joint_nm", {sc.quiet_max_joint_nm[1][0], sc.quiet_max_joint_nm[1][1]}},
+                    {"raised_cartesian_n", sc.quiet_max_cartesian_n[1]}};
   return j;
 }
 
@@ -366,14 +368,15 @@ std::string summaryJson(const RunSummaryInputs& in) {
                   {"negative_pct_of_coulomb", scores.hinge_negative_pct}};
   }
   if (scores.validation_samples > 0) {
+    const CycleScores& sc = in.logs.cycleScores();
     Json phases = Json::object(), phases_lowpass = Json::object();
     for (int p = 0; p < in.cfg.plan.count && p < kMaxPhases; ++p) {
-      if (st.validation_samples[p] == 0) continue;
+      if (sc.validation_samples[p] == 0) continue;
       std::vector<double> pct, pct_lp;
       for (int i = 0; i < kJoints; ++i) {
-        pct.push_back(torqueRmsErrorPct(st.validation_error_sq_sum[p][i], st.validation_command_sq_sum[p][i]));
+        pct.push_back(torqueRmsErrorPct(sc.validation_error_sq_sum[p][i], sc.validation_command_sq_sum[p][i]));
         pct_lp.push_back(
-            torqueRmsErrorPct(st.validation_error_lowpass_sq_sum[p][i], st.validation_command_lowpass_sq_sum[p][i]));
+            torqueRmsErrorPct(sc.validation_error_lowpass_sq_sum[p][i], sc.validation_command_lowpass_sq_sum[p][i]));
       }
       phases[in.cfg.phase_names[p]] = pct;
       phases_lowpass[in.cfg.phase_names[p]] = pct_lp;

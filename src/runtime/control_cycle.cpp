@@ -40,14 +40,10 @@ bool ControlCycle::configure(std::string* error) {
     if (score_every_ < 1) score_every_ = 1;
   }
   trajectory_.configure(config_.plan);
-  SosCoefficients validation_lowpass;
+  SosCoefficients validation_lowpass;  // the scorer's (CycleScorer); checked here before motion
   if (!designEllipticLowpass(est.filter, rate, &validation_lowpass)) {
     *error = "estimator.filter: no elliptic filter with these numbers at run.rate_hz";
     return false;
-  }
-  for (int i = 0; i < kJoints; ++i) {
-    validation_error_filter_[i].configure(validation_lowpass);
-    validation_command_filter_[i].configure(validation_lowpass);
   }
   validation_phase_ = -1;
   log_every_ = static_cast<std::uint64_t>(std::llround(rate / config_.run.control_log_rate_hz));
@@ -125,8 +121,6 @@ void ControlCycle::start() noexcept {
   complying_ = false;
   gated_ = false;
   gate_last_contact_s_ = -1e300;
-  truth_contact_ = false;
-  truth_onset_s_ = 0.0;
   path_head_ = path_count_ = 0;
   for (int i = 0; i < kJoints; ++i) {
     saturation_[i].reset();
@@ -219,7 +213,11 @@ CycleStatus ControlCycle::readJoints(const RawInputs& in, Vec2* q, Vec2* dt) noe
 
 CycleStatus ControlCycle::step() noexcept {
   flight_ = &recorder_.beginCycle(steps_++);
+  score_ = CycleScoreRecord{};
+  score_.validation_phase = -1;
+  score_.new_event = -1;
   const CycleStatus status = stepOnce();
+  if (score_log_) score_log_->tryPush(score_);  // whatever stages ran, a stop's cycle too
   flight_ = nullptr;
   return status;
 }
@@ -235,9 +233,28 @@ void ControlCycle::noteTiming(double wakeup_latency_us, double compute_us, bool 
   }
 }
 
+// One cycle as its stages: read -> state -> force estimation (with collision detection,
+// which may start a reaction) -> control -> safety -> write -> record. Force estimation
+// comes before control because the admittance loop and the reflexes act on this cycle's
+// estimate. Each stage returns kRunning or how the run ends; a stop zeroes the outputs.
 CycleStatus ControlCycle::stepOnce() noexcept {
+  CycleFrame f;
+  CycleStatus status = readInputs(&f);
+  if (status == CycleStatus::kRunning) status = estimateState(&f);
+  if (status == CycleStatus::kRunning) status = followPlan(&f);
+  if (status == CycleStatus::kRunning) status = estimateForces(&f);
+  if (status == CycleStatus::kRunning) control(&f);
+  if (status == CycleStatus::kRunning) status = checkSafety(&f);
+  if (status == CycleStatus::kRunning) status = writeOutputs(&f);
+  if (status == CycleStatus::kRunning) recordCycle(f);
+  return status;
+}
+
+// Read: the HAL's inputs, the joint angles (unwrapped, glitch-checked) and the motor
+// currents' torque (2-45).
+CycleStatus ControlCycle::readInputs(CycleFrame* f) noexcept {
   FlightRecord& rec = *flight_;
-  RawInputs in;
+  RawInputs& in = f->in;
   const HalResult r = hal_.read(in);
   if (!r.ok) return fault(kFaultHalRead, -1, r.what, r.error_number, CycleStatus::kHardwareFault);
   for (int i = 0; i < kJoints; ++i) {
@@ -247,108 +264,121 @@ CycleStatus ControlCycle::stepOnce() noexcept {
   }
   rec.t_s = first_sample_ ? 0.0 : in.sample_time_s[0] - start_time_s_;
   if (!first_sample_) t_s_ = rec.t_s;  // a stop in this cycle is reported at this sample's time
+  score_.t_s = t_s_;
 
-  Vec2 q, dt;
-  const CycleStatus joints = readJoints(in, &q, &dt);
+  const CycleStatus joints = readJoints(in, &f->q, &f->dt);
   if (joints != CycleStatus::kRunning) return joints;
-  Vec2 tau_meas;
   for (int i = 0; i < kJoints; ++i) {
     if (!std::isfinite(in.monitor_volts[i])) {
       return fault(kFaultNonFinite, i, "current monitor reading is not finite", 0, CycleStatus::kSafetyStop);
     }
-    tau_meas[i] = monitorVoltsToTorque(config_.arm.drive[i], in.monitor_volts[i]);  // (2-45)
+    f->tau_meas[i] = monitorVoltsToTorque(config_.arm.drive[i], in.monitor_volts[i]);  // (2-45)
   }
-  estimator_.update(q, dt);
-  t_s_ = in.sample_time_s[0] - start_time_s_;
+  return CycleStatus::kRunning;
+}
+
+// State: the joint state estimate (velocity, acceleration) and the soft limits.
+CycleStatus ControlCycle::estimateState(CycleFrame* f) noexcept {
+  FlightRecord& rec = *flight_;
+  estimator_.update(f->q, f->dt);
+  t_s_ = f->in.sample_time_s[0] - start_time_s_;
+  score_.t_s = t_s_;
   for (int i = 0; i < kJoints; ++i) {
-    rec.dt_s[i] = dt[i];
+    rec.dt_s[i] = f->dt[i];
     rec.q[i] = estimator_.q()[i];
     rec.dq[i] = estimator_.dq()[i];
-    rec.tau_measured_nm[i] = tau_meas[i];
+    rec.tau_measured_nm[i] = f->tau_meas[i];
   }
   for (int i = 0; i < kJoints; ++i) {
-    if (std::abs(q[i]) >= config_.arm.soft_limit_rad[i]) {
+    if (std::abs(f->q[i]) >= config_.arm.soft_limit_rad[i]) {
       return fault(kFaultSoftLimit, i, "joint reached its soft limit", 0, CycleStatus::kSafetyStop);
     }
   }
+  return CycleStatus::kRunning;
+}
 
-  TrajectorySample traj = trajectory_.sample(t_s_);
+// The plan at this instant; the end of the plan, a stop request or the time limit finish
+// the run (in virtual time also the hold after a reaction, at the plan's planned end).
+CycleStatus ControlCycle::followPlan(CycleFrame* f) noexcept {
+  f->traj = trajectory_.sample(t_s_);
   const bool timed_out = (config_.run.max_duration_s > 0.0 && t_s_ >= config_.run.max_duration_s) ||
                          (!config_.realtime_clock && reacting_ != CollisionReaction::kNone && t_s_ >= planned_end_s_);
-  if (traj.phase == -1 || stop_requested_ || timed_out) {
+  if (f->traj.phase == -1 || stop_requested_ || timed_out) {
     safeStop();
     return CycleStatus::kFinished;
   }
-  if (config_.fts.enabled && (!in.fts_valid || !in.fts_raw.force_n.allFinite())) {
+  return CycleStatus::kRunning;
+}
+
+// Force estimation: the FTS chain, both estimators, then collision detection, whose
+// reaction replaces the plan's motion from this cycle on.
+CycleStatus ControlCycle::estimateForces(CycleFrame* f) noexcept {
+  if (config_.fts.enabled && (!f->in.fts_valid || !f->in.fts_raw.force_n.allFinite())) {
     return fault(kFaultSensor, -1, "force/torque sensor gave no valid reading", 0, CycleStatus::kHardwareFault);
   }
-  if (!estimateForce(in, tau_meas, dt, traj.desired)) {
+  if (!estimateForce(f->in, f->tau_meas, f->dt, f->traj.desired)) {
     return fault(kFaultEstimate, -1, "force estimate is not finite", 0, CycleStatus::kSafetyStop);
   }
-  if (detectCollision(tau_meas, dt, traj.desired)) traj = trajectory_.sample(t_s_);  // the reaction's motion
-  phase_ = traj.phase;
-  const PhaseSpec& phase = *traj.spec;
+  if (detectCollision(f->tau_meas, f->dt, f->traj.desired)) f->traj = trajectory_.sample(t_s_);  // the reaction's motion
+  phase_ = f->traj.phase;
+  const PhaseSpec& phase = *f->traj.spec;
   const bool adapts = phase.adapts() && !force_test_mode_;
-  const bool adapting = adapts && !gated_;  // frozen while a contact is detected (issue 19)
+  f->adapting = adapts && !gated_;  // frozen while a contact is detected (issue 19)
   if (adapts && gated_) ++stats_.gated_cycles;
-  const ControlMode mode = force_test_mode_ ? ControlMode::kTest : phase.mode;
+  f->mode = force_test_mode_ ? ControlMode::kTest : phase.mode;
   if (!trajectory_.overrideActive() && stats_.cycles % path_every_ == 0) {  // for a retreat
-    path_[path_head_] = traj.desired.q;
+    path_[path_head_] = f->traj.desired.q;
     path_head_ = (path_head_ + 1) % kPathHistory;
     path_count_ = std::min(path_count_ + 1, kPathHistory);
   }
-  if (estimate_log_ && config_.estimator.enabled && !adapting && phase.type != PhaseType::kMoveTo &&
+  if (estimate_log_ && config_.estimator.enabled && !f->adapting && phase.type != PhaseType::kMoveTo &&
       stats_.cycles % score_every_ == 0) {
-    EstimateRecord er;
-    er.t_s = t_s_;
-    for (int k = 0; k < 3; ++k) {
-      er.f_reference_n[k] = f_reference_[k];
-      er.f_main_n[k] = f_main_[k];
-      er.f_shadow_n[k] = f_shadow_[k];
-      er.f_truth_n[k] = f_truth_projected_[k];
-    }
-    estimate_log_->tryPush(er);
+    streamEstimate();
   }
+  return CycleStatus::kRunning;
+}
 
-  // Admittance (outer loop): active only outside training; the inner controller just
-  // tracks the modified trajectory (Figure 5.1).
-  DesiredState desired = traj.desired;
-  if (config_.compliance.enabled) {
+void ControlCycle::streamEstimate() noexcept {
+  EstimateRecord er{};
+  er.t_s = t_s_;
+  for (int i = 0; i < kJoints; ++i) er.q[i] = estimator_.q()[i];
+  for (int k = 0; k < 3; ++k) {
+    er.f_sensor_n[k] = f_sensor_[k];
+    er.f_true_n[k] = f_true_[k];
+    er.f_main_n[k] = f_main_[k];
+    er.f_shadow_n[k] = f_shadow_[k];
+  }
+  estimate_log_->tryPush(er);
+}
+
+// Control: the admittance loop (outside training) modifies the nominal, the adaptive law
+// (2-48) tracks it (or the comply reaction's model-only torque), then a test hold's dither.
+void ControlCycle::control(CycleFrame* f) noexcept {
+  const PhaseSpec& phase = *f->traj.spec;
+  f->desired = f->traj.desired;
+  if (config_.compliance.enabled) {  // the inner controller tracks the modified trajectory (Figure 5.1)
     const Vec3& force = config_.compliance.source == ComplianceSource::kSensor ? f_sensor_ : f_main_;
-    const bool active = mode == ControlMode::kTest;  // never while training
-    admittance_out_ = admittance_.update(traj.desired, force, active, dt[0]);
-    desired = admittance_out_.desired;
+    const bool active = f->mode == ControlMode::kTest;  // never while training
+    admittance_out_ = admittance_.update(f->traj.desired, force, active, f->dt[0]);
+    f->desired = admittance_out_.desired;
     if (compliance_log_ && admittance_.engaged() && stats_.cycles % compliance_every_ == 0) {
-      ComplianceRecord cr;
-      cr.t_s = t_s_;
-      cr.active = active ? 1 : 0;
-      const Vec3 x_n = forwardKinematics(config_.arm.links, traj.desired.q);
-      const Vec3 disp = forwardKinematics(config_.arm.links, estimator_.q()) - x_n;
-      for (int k = 0; k < 3; ++k) {
-        cr.displacement_m[k] = disp[k];
-        cr.x_nominal_m[k] = x_n[k];
-        cr.f_reference_n[k] = f_reference_[k];
-        cr.f_used_n[k] = admittance_out_.force_used_n[k];
-        cr.f_true_n[k] = f_true_[k];
-      }
-      compliance_log_->tryPush(cr);
+      streamCompliance(f->traj.desired, active);
     }
   }
-
   JointState state;
   state.q = estimator_.q();
   state.dq = estimator_.dq();
-  state.dt_s = dt;
+  state.dt_s = f->dt;
   if (complying_) {  // collision.reaction comply: no position loop, the arm is where it is
-    desired = DesiredState{};
-    desired.q = state.q;
+    f->desired = DesiredState{};
+    f->desired.q = state.q;
   }
-  ControlOutput out = complying_ ? complyOutput(state) : controller_.update(state, desired, mode, adapting);
+  f->out = complying_ ? complyOutput(state) : controller_.update(state, f->desired, f->mode, f->adapting);
   // The dither (controller.dither) serves the estimators in a planned test hold: never in
   // training, in an operator hold or retrain (an override), or without an estimator.
   const DitherSettings& dither = config_.controller.dither;
   const bool dithered_phase = phase.type == PhaseType::kHold || (dither.moving && phase.type == PhaseType::kSinusoids);
-  if (dithered_phase && mode == ControlMode::kTest && !adapting && config_.estimator.enabled &&
+  if (dithered_phase && f->mode == ControlMode::kTest && !f->adapting && config_.estimator.enabled &&
       !trajectory_.overrideActive() && (dither.amplitude_nm.maxCoeff() > 0.0 || dither.hinge_fraction > 0.0)) {
     Vec2 cap_nm;
     for (int i = 0; i < kJoints; ++i) {
@@ -356,30 +386,51 @@ CycleStatus ControlCycle::stepOnce() noexcept {
       cap_nm[i] = kDitherCommandCapFraction * d.output_limit_v * d.km_nm_per_a * d.gear * d.command_a_per_v;
     }
     bool capped = false;  // only the dither gives way: the control torque is never cut
-    out.torque_nm = addDitherWithinCap(out.torque_nm, controller_.ditherTorque(t_s_), cap_nm, &capped);
+    f->out.torque_nm = addDitherWithinCap(f->out.torque_nm, controller_.ditherTorque(t_s_), cap_nm, &capped);
     ++stats_.dither_cycles;
     if (capped) ++stats_.dither_capped_cycles;
   }
+  FlightRecord& rec = *flight_;
   rec.phase = phase_;
-  rec.adapting = adapting ? 1 : 0;
-  rec.test_mode = mode == ControlMode::kTest ? 1 : 0;
+  rec.adapting = f->adapting ? 1 : 0;
+  rec.test_mode = f->mode == ControlMode::kTest ? 1 : 0;
   for (int i = 0; i < kJoints; ++i) {
-    rec.q_d[i] = desired.q[i];
-    rec.dq_d[i] = desired.dq[i];
-    rec.e[i] = out.e[i];
-    rec.tau_cmd_nm[i] = out.torque_nm[i];
+    rec.q_d[i] = f->desired.q[i];
+    rec.dq_d[i] = f->desired.dq[i];
+    rec.e[i] = f->out.e[i];
+    rec.tau_cmd_nm[i] = f->out.torque_nm[i];
   }
   for (int k = 0; k < 3; ++k) {
     rec.f_main_n[k] = f_main_[k];
     rec.f_shadow_n[k] = f_shadow_[k];
   }
-  last_nominal_ = traj.desired;
-  last_adapting_ = adapting;
-  last_test_mode_ = mode == ControlMode::kTest;
-  last_e_ = out.e;
+  last_nominal_ = f->traj.desired;
+  last_adapting_ = f->adapting;
+  last_test_mode_ = f->mode == ControlMode::kTest;
+  last_e_ = f->out.e;
+}
 
-  Vec2 volts;
-  bool clamped = false;
+void ControlCycle::streamCompliance(const DesiredState& nominal, bool active) noexcept {
+  ComplianceRecord cr{};
+  cr.t_s = t_s_;
+  cr.active = active ? 1 : 0;
+  for (int i = 0; i < kJoints; ++i) {
+    cr.q[i] = estimator_.q()[i];
+    cr.q_nominal[i] = nominal.q[i];
+  }
+  for (int k = 0; k < 3; ++k) {
+    cr.f_sensor_n[k] = f_sensor_[k];
+    cr.f_used_n[k] = admittance_out_.force_used_n[k];
+    cr.f_true_n[k] = f_true_[k];
+  }
+  compliance_log_->tryPush(cr);
+}
+
+// Safety: a finite command, the tracking-error limit, the output clamp (volts) and the
+// saturation monitors.
+CycleStatus ControlCycle::checkSafety(CycleFrame* f) noexcept {
+  const ControlOutput& out = f->out;
+  f->clamped = false;
   for (int i = 0; i < kJoints; ++i) {
     if (!std::isfinite(out.torque_nm[i]) || !std::isfinite(out.s[i])) {
       return fault(kFaultNonFinite, i, "commanded torque is not finite", 0, CycleStatus::kSafetyStop);
@@ -389,8 +440,8 @@ CycleStatus ControlCycle::stepOnce() noexcept {
                    CycleStatus::kSafetyStop);
     }
     const CommandVolts cv = torqueToVolts(config_.arm.drive[i], out.torque_nm[i]);
-    volts[i] = cv.volts;
-    clamped = clamped || cv.clamped;
+    f->volts[i] = cv.volts;
+    f->clamped = f->clamped || cv.clamped;
     // Saturated without a break, or at one limit in a share of a sliding window (a clipped
     // oscillation never saturates for long at a time): SaturationMonitor.
     const SaturationVerdict sat = saturation_[i].update(cv.clamped, out.torque_nm[i] >= 0.0);
@@ -405,48 +456,56 @@ CycleStatus ControlCycle::stepOnce() noexcept {
                    0, CycleStatus::kSafetyStop);
     }
   }
-  rec.command_v[0] = volts[0];
-  rec.command_v[1] = volts[1];
-  rec.clamped = clamped ? 1 : 0;
-  const HalResult w = hal_.write(volts);
+  return CycleStatus::kRunning;
+}
+
+// Write: the command to the HAL.
+CycleStatus ControlCycle::writeOutputs(CycleFrame* f) noexcept {
+  FlightRecord& rec = *flight_;
+  rec.command_v[0] = f->volts[0];
+  rec.command_v[1] = f->volts[1];
+  rec.clamped = f->clamped ? 1 : 0;
+  const HalResult w = hal_.write(f->volts);
   if (!w.ok) return fault(kFaultHalWrite, -1, w.what, w.error_number, CycleStatus::kHardwareFault);
   rec.output_written = 1;
+  return CycleStatus::kRunning;
+}
 
-  // Statistics and logging.
+// Record: the cycle's statistics, what the scorers need, control.csv and params.csv rows.
+void ControlCycle::recordCycle(const CycleFrame& f) noexcept {
+  const ControlOutput& out = f.out;
   ++stats_.cycles;
-  if (clamped) ++stats_.clamped_cycles;
+  if (f.clamped) ++stats_.clamped_cycles;
   for (int i = 0; i < kJoints; ++i) {
     stats_.tracking_sq_sum[i] += out.e[i] * out.e[i];
     stats_.tracking_max[i] = std::max(stats_.tracking_max[i], std::abs(out.e[i]));
-    if (adapting) {
-      stats_.train_dq_d_min[i] = std::min(stats_.train_dq_d_min[i], traj.desired.dq[i]);
-      stats_.train_dq_d_max[i] = std::max(stats_.train_dq_d_max[i], traj.desired.dq[i]);
+    if (f.adapting) {
+      stats_.train_dq_d_min[i] = std::min(stats_.train_dq_d_min[i], f.traj.desired.dq[i]);
+      stats_.train_dq_d_max[i] = std::max(stats_.train_dq_d_max[i], f.traj.desired.dq[i]);
     }
   }
   ++stats_.tracking_samples;
-  if (adapting) ++stats_.adapting_cycles;
+  if (f.adapting) ++stats_.adapting_cycles;
+  const PhaseSpec& phase = *f.traj.spec;
   if (phase.validate && phase_ >= 0 && phase_ < kMaxPhases && !force_test_mode_ && !trajectory_.overrideActive()) {
-    const Vec2 predicted_nm = controller_.modelTorque(traj.desired);
-    const bool restart = validation_phase_ != phase_;
-    validation_phase_ = phase_;
-    for (int i = 0; i < kJoints; ++i) {
-      const double err_raw = out.torque_nm[i] - predicted_nm[i];
-      if (restart) {
-        validation_error_filter_[i].reset(err_raw);
-        validation_command_filter_[i].reset(out.torque_nm[i]);
+    // The frozen model is scored along the nominal on the logger side (CycleScorer).
+    if (validation_phase_ != phase_) {
+      validation_phase_ = phase_;
+      if (score_models_) {
+        score_models_->tryPush(paramsSnapshot());  // a drop is seen by the scorer (an empty queue)
+        score_.validation_model_pushed = 1;
       }
-      const double err = validation_error_filter_[i].filter(err_raw);
-      const double command = validation_command_filter_[i].filter(out.torque_nm[i]);
-      stats_.validation_error_sq_sum[phase_][i] += err_raw * err_raw;
-      stats_.validation_command_sq_sum[phase_][i] += out.torque_nm[i] * out.torque_nm[i];
-      stats_.validation_error_lowpass_sq_sum[phase_][i] += err * err;
-      stats_.validation_command_lowpass_sq_sum[phase_][i] += command * command;
     }
-    ++stats_.validation_samples[phase_];
+    score_.validation_phase = phase_;
+    for (int i = 0; i < kJoints; ++i) {
+      score_.q_nominal[i] = f.traj.desired.q[i];
+      score_.dq_nominal[i] = f.traj.desired.dq[i];
+      score_.ddq_nominal[i] = f.traj.desired.ddq[i];
+      score_.tau_cmd_nm[i] = out.torque_nm[i];
+    }
   }
-  if (stats_.cycles % log_every_ == 0) record(desired, traj.desired, out, volts, tau_meas, adapting);
+  if (stats_.cycles % log_every_ == 0) record(f.desired, f.traj.desired, out, f.volts, f.tau_meas, f.adapting);
   if (stats_.cycles % params_every_ == 0) recordParams();
-  return CycleStatus::kRunning;
 }
 
 bool ControlCycle::estimateForce(const RawInputs& in, const Vec2& tau_meas, const Vec2& dt,
@@ -456,14 +515,9 @@ bool ControlCycle::estimateForce(const RawInputs& in, const Vec2& tau_meas, cons
   if (config_.fts.enabled && in.fts_valid) {
     f_sensor_ = processFts(config_.fts.processing, in.fts_raw, estimator_.q(), j).projected_n;
   }
+  // The truth where the plant knows it (NaN on the rig): recorded for the scorers, which
+  // project it (src/scoring); the cycle never acts on it.
   if (!hal_.trueExternalForce(f_true_)) f_true_.setConstant(std::numeric_limits<double>::quiet_NaN());
-  // The truth, projected by (3-6), where the plant knows it (NaN on the rig).
-  f_truth_projected_ = projectOntoJointSpace(j, f_true_, est.post.pinv_min_singular_m, est.post.pinv_damping_m);
-  if (est.reference == ForceReference::kSimTruth) {
-    f_reference_ = f_truth_projected_;
-  } else if (est.reference == ForceReference::kSensor) {
-    f_reference_ = f_sensor_;
-  }
   if (!est.enabled) return true;
 
   const LearnedModel model{&controller_};
@@ -484,18 +538,10 @@ bool ControlCycle::estimateForce(const RawInputs& in, const Vec2& tau_meas, cons
   return f_main_.allFinite() && f_shadow_.allFinite();
 }
 
-namespace {
-constexpr double kTruthContactN = 1e-3;  // |f_true| above this: the plant has a contact
-}  // namespace
-
 bool ControlCycle::detectCollision(const Vec2& tau_meas, const Vec2& dt, const DesiredState& nominal) noexcept {
-  // Where the plant knows its external force: when the contact began (latency's onset).
-  if (f_true_.allFinite()) {
-    const bool touching = f_true_.norm() > kTruthContactN;
-    if (touching && !truth_contact_) truth_onset_s_ = t_s_;
-    truth_contact_ = touching;
-    stats_.true_force_peak_n = std::max(stats_.true_force_peak_n, f_true_.norm());
-  }
+  // The true contact (latency's onset, the peak) is the scorer's, from this record.
+  score_.has_truth = 1;
+  for (int k = 0; k < 3; ++k) score_.f_true_n[k] = f_true_[k];
   const CollisionConfig& cc = config_.collision;
   if (cc.gate == ContactGate::kSensor && config_.fts.enabled && f_sensor_.norm() > cc.gate_sensor_n) {
     gate_last_contact_s_ = t_s_;
@@ -511,13 +557,13 @@ bool ControlCycle::detectCollision(const Vec2& tau_meas, const Vec2& dt, const D
   f_detect_ = transposePseudoInverse(j, est.post.pinv_min_singular_m, est.post.pinv_damping_m).value * tau_detect_;
   const CollisionUpdate u = collision_.update(t_s_, tau_detect_, f_detect_, nominal.dq, nominal.ddq);
 
-  if (collision_.armed() && u.level == ContactLevel::kNone && !collision_.eventOpen()) {
-    const int raised = collision_.raised(0) || collision_.raised(1) ? 1 : 0;
+  if (collision_.armed() && u.level == ContactLevel::kNone && !collision_.eventOpen()) {  // the headroom
+    score_.detection_quiet = 1;
     for (int i = 0; i < kJoints; ++i) {
-      const int c = collision_.raised(i) ? 1 : 0;
-      stats_.quiet_max_joint_nm[c][i] = std::max(stats_.quiet_max_joint_nm[c][i], std::abs(tau_detect_[i]));
+      score_.raised[i] = collision_.raised(i) ? 1 : 0;
+      score_.tau_detect_nm[i] = tau_detect_[i];
     }
-    stats_.quiet_max_cartesian_n[raised] = std::max(stats_.quiet_max_cartesian_n[raised], f_detect_.norm());
+    score_.f_detect_norm_n = f_detect_.norm();
   }
   if (u.new_contact || u.new_collision) {
     const CollisionEvent& e = collision_.event();
@@ -527,8 +573,7 @@ bool ControlCycle::detectCollision(const Vec2& tau_meas, const Vec2& dt, const D
       ++stats_.contacts;
     }
     if (stats_.collision_event_count < CycleStats::kMaxCollisionEvents) {
-      stats_.collision_onset_s[stats_.collision_event_count] =
-          truth_contact_ ? truth_onset_s_ : std::numeric_limits<double>::quiet_NaN();
+      score_.new_event = stats_.collision_event_count;  // its true onset: the scorer's
       stats_.collision_events[stats_.collision_event_count++] = e;
     } else {
       ++stats_.collision_events_dropped;
@@ -637,7 +682,7 @@ void ControlCycle::record(const DesiredState& d, const DesiredState& nominal, co
   for (int k = 0; k < 3; ++k) {
     rec.f_main_n[k] = f_main_[k];
     rec.f_shadow_n[k] = f_shadow_[k];
-    rec.f_reference_n[k] = f_reference_[k];
+    rec.f_reference_n[k] = std::numeric_limits<double>::quiet_NaN();  // the logger's (completeControlRecord)
     rec.f_sensor_n[k] = f_sensor_[k];
     rec.f_true_n[k] = f_true_[k];
     rec.deflection_m[k] = admittance_out_.deflection_m[k];
@@ -733,9 +778,9 @@ void ControlCycle::fillStatus(StatusRecord* s) const noexcept {
   s->contacts = stats_.contacts;
 }
 
-void ControlCycle::recordParams(bool save_request) noexcept {
+ParamsRecord ControlCycle::paramsSnapshot() const noexcept {
   ParamsRecord rec;
-  rec.save_request = save_request ? 1 : 0;
+  rec.save_request = 0;
   rec.t_s = t_s_;
   for (int k = 0; k < kParams; ++k) rec.a_hat[k] = controller_.aHat()[k];
   for (int i = 0; i < kJoints; ++i) {
@@ -744,6 +789,12 @@ void ControlCycle::recordParams(bool save_request) noexcept {
     rec.hinge[i][0] = controller_.hinge(i).positive();
     rec.hinge[i][1] = controller_.hinge(i).negative();
   }
+  return rec;
+}
+
+void ControlCycle::recordParams(bool save_request) noexcept {
+  ParamsRecord rec = paramsSnapshot();
+  rec.save_request = save_request ? 1 : 0;
   params_log_.tryPush(rec);
 }
 

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <random>
 
-#include "armd/runtime/compliance_scoring.hpp"
+#include "armd/scoring/compliance_scoring.hpp"
 
 namespace armd {
 namespace {

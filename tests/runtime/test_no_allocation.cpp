@@ -7,6 +7,7 @@
 
 #include "alloc_counter.hpp"
 #include "armd/runtime/control_cycle.hpp"
+#include "armd/scoring/cycle_scoring.hpp"
 #include "sim/sim_config.hpp"
 
 namespace armd {
@@ -43,11 +44,16 @@ TEST(ControlCycle, StepAllocatesNothing) {
   SpscQueue<ParamsRecord> params_queue(16);
   SpscQueue<EstimateRecord> estimate_queue(1 << 12);
   SpscQueue<ComplianceRecord> compliance_queue(1 << 12);
+  SpscQueue<CycleScoreRecord> score_queue(1 << 4);
+  SpscQueue<ParamsRecord> score_models(4);
   ControlCycle cycle(loaded.config, hal, control_queue, params_queue);
   cycle.setEstimateLog(&estimate_queue);
   cycle.setComplianceLog(&compliance_queue);
+  cycle.setScoreLog(&score_queue, &score_models);
   std::string error;
   ASSERT_TRUE(cycle.configure(&error)) << error;
+  CycleScorer scorer;  // on the test's side, as on the logger's
+  ASSERT_TRUE(scorer.configure(loaded.config, &error)) << error;
   cycle.start();
   std::uint64_t steps = 0, estimates = 0, compliance_rows = 0;
   double max_force = 0.0;
@@ -70,6 +76,8 @@ TEST(ControlCycle, StepAllocatesNothing) {
     while (estimate_queue.tryPop(e)) ++estimates;
     ComplianceRecord c;
     while (compliance_queue.tryPop(c)) ++compliance_rows;
+    CycleScoreRecord sr;
+    while (score_queue.tryPop(sr)) scorer.add(sr, score_models);
   }
   EXPECT_EQ(status, CycleStatus::kFinished);
   EXPECT_GT(steps, 300000u);
@@ -79,7 +87,10 @@ TEST(ControlCycle, StepAllocatesNothing) {
   EXPECT_GT(estimates, 30000u);                 // the scoring stream ran through the test phase
   EXPECT_GT(max_force, 5.0);                   // and the estimators saw the push
   EXPECT_GT(compliance_rows, 1000u);           // the admittance loop was engaged
-  EXPECT_GT(cycle.stats().validation_samples[3], 100000u);  // the validation scoring ran
+  EXPECT_EQ(score_queue.dropped(), 0u);
+  EXPECT_EQ(scorer.scores().records, steps);                // every cycle reached the scorer
+  EXPECT_FALSE(scorer.scores().validation_model_missing);
+  EXPECT_GT(scorer.scores().validation_samples[3], 100000u);  // the validation scoring ran
   EXPECT_EQ(cycle.sampleDeadlines().misses(), 3u);  // the stall was seen
   // The flight recorder was written every cycle and wrapped many times.
   EXPECT_EQ(cycle.flightRecorder().total(), steps);
@@ -170,7 +181,7 @@ TEST(ControlCycle, RigConfigsOnTheRigLikePlantAllocateNothing) {
       while (params_queue.tryPop(p)) {
       }
       EstimateRecord e;
-      while (estimate_queue.tryPop(e)) truth_samples += std::isfinite(e.f_truth_n[0]) ? 1 : 0;
+      while (estimate_queue.tryPop(e)) truth_samples += std::isfinite(e.f_true_n[0]) ? 1 : 0;
     }
     EXPECT_EQ(test::allocationCount() - before, 0u) << task;
     EXPECT_GT(steps, 100000u) << task;

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "armd/core/arm_model.hpp"
-#include "armd/runtime/training_scoring.hpp"
+#include "armd/scoring/training_scoring.hpp"
 
 namespace armd {
 namespace {

@@ -1,6 +1,7 @@
-// One control cycle, the same code in virtual time and on the real-time thread:
-//   HAL read -> joint state -> trajectory -> adaptive control -> safety clamp -> HAL write
-//   -> record for the logger.
+// One control cycle, the same code in virtual time and on the real-time thread, as its
+// stages: read -> state -> force estimation -> control -> safety -> write -> record.
+// It only controls: what a run achieved is scored on the logger side (src/scoring) from
+// the records it streams.
 // configure() and start() may allocate and fail; step() is noexcept and allocation-free.
 #pragma once
 
@@ -55,30 +56,15 @@ struct CycleStats {
   double train_dq_d_max[kJoints] = {0, 0};
   std::uint64_t adapting_cycles = 0;
   std::uint64_t pinv_damped_cycles = 0;    // force estimate used the damped pseudo-inverse
-  // Validation phases (sinusoids with validate: true): the frozen model's torque
-  // (AdaptiveController::modelTorque) against the command, per phase and joint, as they are
-  // and both through the estimator's elliptic low-pass (estimator.filter, *_lowpass_*).
-  double validation_error_sq_sum[kMaxPhases][kJoints] = {};
-  double validation_command_sq_sum[kMaxPhases][kJoints] = {};
-  double validation_error_lowpass_sq_sum[kMaxPhases][kJoints] = {};
-  double validation_command_lowpass_sq_sum[kMaxPhases][kJoints] = {};
-  std::uint64_t validation_samples[kMaxPhases] = {};
   // Collision detection (issue 19). Each event as detected, its peak growing until the
-  // contact clears; onset_s is the true contact's start where the plant knows it (NaN on
-  // the rig). quiet_max_*: the detection signal's largest magnitude while armed outside any
-  // event, [0] nominal and [1] where the thresholds are raised: the headroom of the
-  // thresholds in a run without contact.
+  // contact clears (the true onset and the headroom are the scorer's: CycleScores).
   static constexpr int kMaxCollisionEvents = 64;
   CollisionEvent collision_events[kMaxCollisionEvents] = {};
-  double collision_onset_s[kMaxCollisionEvents] = {};
   int collision_event_count = 0;
   std::uint64_t collision_events_dropped = 0;  // beyond kMaxCollisionEvents (counted, not listed)
   int collisions = 0;
   int contacts = 0;
   int recoveries = 0;
-  double quiet_max_joint_nm[2][kJoints] = {};
-  double quiet_max_cartesian_n[2] = {};
-  double true_force_peak_n = 0.0;  // largest |f_true| of the run (where the plant knows it)
   std::uint64_t gated_cycles = 0;  // adapting phase, adaptation frozen by the contact gate
   std::uint32_t faults = kFaultNone;
   int fault_joint = -1;
@@ -139,6 +125,12 @@ class ControlCycle {
   void setEstimateLog(SpscQueue<EstimateRecord>* log) { estimate_log_ = log; }
   // Optional scoring stream of the compliance loop (100 Hz while engaged).
   void setComplianceLog(SpscQueue<ComplianceRecord>* log) { compliance_log_ = log; }
+  // Optional stream of every cycle to the cycle scorer (CycleScoreRecord), and of the
+  // frozen model at the start of each validation phase.
+  void setScoreLog(SpscQueue<CycleScoreRecord>* log, SpscQueue<ParamsRecord>* models) {
+    score_log_ = log;
+    score_models_ = models;
+  }
   // Optional stream of collision events as they are detected (one log line each).
   void setCollisionLog(SpscQueue<CollisionEvent>* log) { collision_log_ = log; }
   const CollisionDetector& collisionDetector() const { return collision_; }
@@ -161,7 +153,30 @@ class ControlCycle {
   const DeadlinePolicy& sampleDeadlines() const { return sample_deadlines_; }
 
  private:
+  // One cycle's values, handed from stage to stage.
+  struct CycleFrame {
+    RawInputs in;
+    Vec2 q = Vec2::Zero(), dt = Vec2::Zero(), tau_meas = Vec2::Zero();
+    TrajectorySample traj;          // the plan's (or a reaction's) nominal
+    DesiredState desired;           // what the controller tracks (after the admittance loop)
+    bool adapting = false;
+    ControlMode mode = ControlMode::kTest;
+    ControlOutput out;
+    Vec2 volts = Vec2::Zero();
+    bool clamped = false;
+  };
   CycleStatus stepOnce() noexcept;
+  CycleStatus readInputs(CycleFrame* f) noexcept;
+  CycleStatus estimateState(CycleFrame* f) noexcept;
+  CycleStatus followPlan(CycleFrame* f) noexcept;
+  CycleStatus estimateForces(CycleFrame* f) noexcept;
+  void control(CycleFrame* f) noexcept;
+  CycleStatus checkSafety(CycleFrame* f) noexcept;
+  CycleStatus writeOutputs(CycleFrame* f) noexcept;
+  void recordCycle(const CycleFrame& f) noexcept;
+  void streamEstimate() noexcept;
+  void streamCompliance(const DesiredState& nominal, bool active) noexcept;
+  ParamsRecord paramsSnapshot() const noexcept;  // a_hat, the networks and hinge terms now
   CycleStatus readJoints(const RawInputs& in, Vec2* q, Vec2* dt) noexcept;  // kRunning or the fault
   CycleStatus fault(std::uint32_t flag, int joint, const char* what, int err, CycleStatus status) noexcept;
   // Runs both estimators, their post-processing, the FTS chain and the reference.
@@ -206,13 +221,14 @@ class ControlCycle {
   FlightRecord* flight_ = nullptr;  // this cycle's record, inside recorder_
   std::uint64_t steps_ = 0;
 
+  // Scoring streams (the scorers are on the logger side).
+  CycleScoreRecord score_{};  // this cycle's, filled stage by stage, pushed by step()
+  SpscQueue<CycleScoreRecord>* score_log_ = nullptr;
+  SpscQueue<ParamsRecord>* score_models_ = nullptr;
+  int validation_phase_ = -1;  // the validation phase whose model was last pushed
+
   // Force estimation.
   ResidualEstimator residual_;
-  // Validation: prediction error and command through the estimator's low-pass (what a
-  // force estimate sees), restarted at each validation phase.
-  SosFilter validation_error_filter_[kJoints];
-  SosFilter validation_command_filter_[kJoints];
-  int validation_phase_ = -1;
   MomentumObserver momentum_;
   EstimatePostprocessor post_main_, post_shadow_;
   SpscQueue<EstimateRecord>* estimate_log_ = nullptr;
@@ -220,8 +236,7 @@ class ControlCycle {
   Vec2 tau_residual_ = Vec2::Zero(), tau_momentum_ = Vec2::Zero();
   EstimateStages stages_main_, stages_shadow_;
   Vec3 f_main_ = Vec3::Zero(), f_shadow_ = Vec3::Zero();
-  Vec3 f_reference_ = Vec3::Zero(), f_sensor_ = Vec3::Zero(), f_true_ = Vec3::Zero();
-  Vec3 f_truth_projected_ = Vec3::Zero();
+  Vec3 f_sensor_ = Vec3::Zero(), f_true_ = Vec3::Zero();
 
   // Collisions (issue 19).
   MomentumObserver detect_observer_;  // K_O collision.observer_gain_per_s, never held
@@ -232,8 +247,6 @@ class ControlCycle {
   bool complying_ = false;
   bool gated_ = false;
   double gate_last_contact_s_ = -1e300;
-  bool truth_contact_ = false;
-  double truth_onset_s_ = 0.0;
   static constexpr int kPathHistory = 512;  // the nominal path, every path_every_ cycles
   Vec2 path_[kPathHistory];
   int path_head_ = 0, path_count_ = 0;

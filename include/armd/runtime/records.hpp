@@ -30,7 +30,7 @@ struct ControlRecord {
   double tau_main_nm[kJoints];         // main estimator after threshold and low-velocity average
   double f_main_n[3];                  // (3-5), world frame
   double f_shadow_n[3];
-  double f_reference_n[3];             // what the estimate is scored against (projected, (3-6))
+  double f_reference_n[3];             // what the estimate is scored against (projected, (3-6)); the logger fills it
   double f_sensor_n[3];                // FTS chain output (3-6), thresholded
   double f_true_n[3];                  // simulation truth, world frame, not projected
   // Compliance (admittance) loop; q_d above is the modified trajectory.
@@ -44,27 +44,62 @@ struct ControlRecord {
 };
 static_assert(std::is_trivially_copyable_v<ControlRecord>);
 
-// One sample of the force-estimate scoring stream (test phases only).
+// One sample of the force-estimate scoring stream (test phases only). The cycle fills
+// what it has; the logger side derives the reference (completeEstimateRecord, src/scoring).
 struct EstimateRecord {
   double t_s;
-  double f_reference_n[3];
+  double q[kJoints];       // the state estimate, for the projection's Jacobian
+  double f_sensor_n[3];    // FTS chain output
+  double f_true_n[3];      // simulation truth, world frame, not projected (NaN on the rig)
   double f_main_n[3];
   double f_shadow_n[3];
-  double f_truth_n[3];  // the simulated truth projected by (3-6); NaN on the rig
+  // Logger side:
+  double f_reference_n[3];
+  double f_truth_n[3];     // the simulated truth projected by (3-6); NaN on the rig
 };
 static_assert(std::is_trivially_copyable_v<EstimateRecord>);
 
-// One sample of the compliance scoring stream (while the admittance loop is engaged).
+// One sample of the compliance scoring stream (while the admittance loop is engaged). The
+// cycle fills the joint space; the logger side the task space (completeComplianceRecord).
 struct ComplianceRecord {
   double t_s;
   std::int32_t active;
+  double q[kJoints];         // the state estimate
+  double q_nominal[kJoints]; // the trajectory before the admittance loop
+  double f_sensor_n[3];      // FTS chain output
+  double f_used_n[3];        // what the admittance loop used
+  double f_true_n[3];        // world truth (pushes plus any wall)
+  // Logger side:
   double displacement_m[3];  // p(q) - p(q_n): where the arm is against where it was told to be
   double x_nominal_m[3];     // p(q_n)
   double f_reference_n[3];   // projected true/sensor force
-  double f_used_n[3];        // what the admittance loop used
-  double f_true_n[3];        // world truth (pushes plus any wall)
 };
 static_assert(std::is_trivially_copyable_v<ComplianceRecord>);
+
+// Every cycle, to the cycle scorer on the logger side (src/scoring/cycle_scoring.hpp):
+// what the validation of the learned model, the true contacts and the detection headroom
+// need. Each stage of a cycle fills its part; a cycle that stops early leaves the rest
+// at "none" (validation_phase -1, has_truth 0, detection_quiet 0, new_event -1).
+struct CycleScoreRecord {
+  double t_s;
+  // Validation (phases with validate: true): the frozen model's torque along the nominal
+  // against the command. validation_model_pushed: the model was pushed this cycle (the
+  // first cycle of a validation phase), to be taken from the model queue.
+  std::int32_t validation_phase;
+  std::int32_t validation_model_pushed;
+  double q_nominal[kJoints], dq_nominal[kJoints], ddq_nominal[kJoints];
+  double tau_cmd_nm[kJoints];
+  // The plant's true external force (issue 19's latency onset and peak), where known.
+  std::int32_t has_truth;
+  double f_true_n[3];
+  // Collision detection: the signal while armed outside any event, and a new event.
+  std::int32_t detection_quiet;
+  std::int32_t raised[kJoints];
+  double tau_detect_nm[kJoints];
+  double f_detect_norm_n;
+  std::int32_t new_event;  // index into CycleStats::collision_events, or -1
+};
+static_assert(std::is_trivially_copyable_v<CycleScoreRecord>);
 
 // Operator commands (issue 5), passed to the control thread through an SPSC queue.
 enum class OperatorCommand : std::int32_t { kNone, kHold, kRetrain, kEstimate, kSaveParams, kStop, kRecover };

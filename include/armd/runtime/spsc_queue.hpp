@@ -58,6 +58,12 @@ class SpscQueue {
     return head_.load(std::memory_order_acquire) == tail_.load(std::memory_order_acquire);
   }
   std::size_t capacity() const noexcept { return slots_ - 1; }
+  // Records waiting (exact from either side when the other is idle; a snapshot otherwise).
+  std::size_t sizeApprox() const noexcept {
+    const std::size_t head = head_.load(std::memory_order_acquire);
+    const std::size_t tail = tail_.load(std::memory_order_acquire);
+    return head >= tail ? head - tail : head + slots_ - tail;
+  }
   std::uint64_t dropped() const noexcept { return dropped_.load(std::memory_order_relaxed); }
 
   // Byte offsets of the members, for the layout test (false sharing between the threads).

@@ -1,4 +1,4 @@
-#include "armd/runtime/force_scoring.hpp"
+#include "armd/scoring/force_scoring.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "armd/runtime/compliance_scoring.hpp"
+#include "armd/scoring/compliance_scoring.hpp"
 
 #include <Eigen/Cholesky>
 #include <algorithm>

@@ -1,4 +1,4 @@
-#include "armd/runtime/training_scoring.hpp"
+#include "armd/scoring/training_scoring.hpp"
 
 #include <algorithm>
 #include <cmath>

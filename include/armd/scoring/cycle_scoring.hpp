@@ -1,0 +1,77 @@
+// What a run achieved, computed on the logger side from the records the control cycle
+// streams (issue 20): the cycle only controls. Not real-time; never called from the cycle.
+//
+// - CycleScorer: every cycle's CycleScoreRecord -> the validation of the frozen model
+//   (torque RMS error per validation phase, as it is and through the estimator's elliptic
+//   low-pass), the true contact's onset and peak (issue 19's latency), and the collision
+//   detection's headroom (its signal's largest magnitude while armed outside any event).
+// - complete*Record: the task-space and reference fields of the scoring streams, from the
+//   joint-space values the cycle recorded: the truth projected by (3-6), p(q) by (3-1).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "armd/core/adaptive_controller.hpp"
+#include "armd/core/sos_filter.hpp"
+#include "armd/runtime/config.hpp"
+#include "armd/runtime/control_cycle.hpp"
+#include "armd/runtime/records.hpp"
+#include "armd/runtime/spsc_queue.hpp"
+
+namespace armd {
+
+struct CycleScores {
+  // Validation phases: the frozen model's torque (AdaptiveController::modelTorque along
+  // the nominal) against the command, per phase and joint, as they are and both through
+  // estimator.filter (*_lowpass_*).
+  double validation_error_sq_sum[kMaxPhases][kJoints] = {};
+  double validation_command_sq_sum[kMaxPhases][kJoints] = {};
+  double validation_error_lowpass_sq_sum[kMaxPhases][kJoints] = {};
+  double validation_command_lowpass_sq_sum[kMaxPhases][kJoints] = {};
+  std::uint64_t validation_samples[kMaxPhases] = {};
+  bool validation_model_missing = false;  // a model the queue dropped: validation not scored
+  // The true contact (where the plant knows its external force).
+  double true_force_peak_n = 0.0;
+  double collision_onset_s[CycleStats::kMaxCollisionEvents] = {};  // NaN: no true contact then
+  // Detection headroom, [0] nominal and [1] where the thresholds are raised.
+  double quiet_max_joint_nm[2][kJoints] = {};
+  double quiet_max_cartesian_n[2] = {};
+  std::uint64_t records = 0;
+};
+
+class CycleScorer {
+ public:
+  // Designs the validation low-pass (estimator.filter at run.rate_hz); false with a message.
+  bool configure(const Config& config, std::string* error);
+  // One cycle, in order. A record that starts a validation phase takes its model from `models`.
+  void add(const CycleScoreRecord& record, SpscQueue<ParamsRecord>& models) noexcept;
+  const CycleScores& scores() const { return scores_; }
+
+ private:
+  void addValidation(const CycleScoreRecord& r) noexcept;
+  void addTruth(const CycleScoreRecord& r) noexcept;
+  void addDetection(const CycleScoreRecord& r) noexcept;
+
+  CycleScores scores_;
+  AdaptiveController model_;  // the frozen model of the current validation phase (its settings: controller.*)
+  bool have_model_ = false;
+  SosFilter error_filter_[kJoints];
+  SosFilter command_filter_[kJoints];
+  int validation_phase_ = -1;
+  bool truth_contact_ = false;
+  double truth_onset_s_ = 0.0;
+};
+
+// The force a force estimate is scored against (estimator.reference): the simulated truth
+// projected by (3-6), the sensor, or zero.
+Vec3 referenceForce(const Config& config, const double q[kJoints], const double f_true_n[3],
+                    const double f_sensor_n[3]) noexcept;
+// The truth projected by (3-6) at q (NaN where the truth is).
+Vec3 projectedTruth(const Config& config, const double q[kJoints], const double f_true_n[3]) noexcept;
+
+void completeEstimateRecord(const Config& config, EstimateRecord* record) noexcept;
+void completeComplianceRecord(const Config& config, ComplianceRecord* record) noexcept;
+void completeControlRecord(const Config& config, ControlRecord* record) noexcept;
+
+}  // namespace armd
