@@ -94,3 +94,4 @@ endif()
 # Fuzz targets (issue 11): libFuzzer binaries with -DARMD_FUZZ=ON (clang), and in every
 # build a replay of their seed corpus and kept crashes as regression tests.
 add_subdirectory(fuzz)
+add_subdirectory(sweep)
