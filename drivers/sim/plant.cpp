@@ -39,16 +39,17 @@ void Plant::reset() {
   dq_.setZero();
 }
 
-Vec2 Plant::acceleration(const Vec2& q, const Vec2& dq, const Vec2& tau, const Vec3& f_ext) const noexcept {
+Vec2 Plant::acceleration(const Vec2& q_rad, const Vec2& dq, const Vec2& tau, const Vec3& f_ext) const noexcept {
   const Vec9& a = settings_.a_true;
+  const JointAngles q(q_rad);  // sin/cos once for every term below
   Vec2 rhs = tau - coriolisTorque(a, q, dq) - gravityTorque(a, q);  // solved for ddq
   const Vec3 f = settings_.wall.enabled ? Vec3(f_ext + wallForce(q, dq)) : f_ext;
   if (f.squaredNorm() > 0.0) rhs += translationalJacobian(settings_.links, q).transpose() * f;
-  for (int i = 0; i < kJoints; ++i) rhs[i] -= settings_.friction[i].torque(q[i], dq[i]);
+  for (int i = 0; i < kJoints; ++i) rhs[i] -= settings_.friction[i].torque(q_rad[i], dq[i]);
   return inertiaMatrix(a, q).inverse() * rhs;
 }
 
-Vec3 Plant::wallForce(const Vec2& q, const Vec2& dq) const noexcept {
+Vec3 Plant::wallForce(const JointAngles& q, const Vec2& dq) const noexcept {
   const WallSettings& w = settings_.wall;
   if (!w.enabled || time_s_ < w.active_from_s) return Vec3::Zero();
   const double penetration = -w.normal.dot(forwardKinematics(settings_.links, q) - w.point_m);

@@ -65,7 +65,7 @@ class Plant {
   Vec2 acceleration(const Vec2& q, const Vec2& dq, const Vec2& tau_nm, const Vec3& f_ext) const noexcept;
 
   // Contact force of the wall on the end effector at (q, dq), world frame [N].
-  Vec3 wallForce(const Vec2& q, const Vec2& dq) const noexcept;
+  Vec3 wallForce(const JointAngles& q, const Vec2& dq) const noexcept;
 
   const Vec2& q() const { return q_; }
   const Vec2& dq() const { return dq_; }

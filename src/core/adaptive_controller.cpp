@@ -67,8 +67,8 @@ Vec2 AdaptiveController::modelTorque(const DesiredState& d) const noexcept {
   return regressorEstimation(d.q, d.dq, d.ddq) * a_hat_ + friction;  // (A-17) + f_hat + f_hinge
 }
 
-ControlOutput AdaptiveController::update(const JointState& state, const DesiredState& desired,
-                                         ControlMode mode, bool adapt) noexcept {
+ControlOutput AdaptiveController::update(const JointState& state, const JointAngles& angles,
+                                         const DesiredState& desired, ControlMode mode, bool adapt) noexcept {
   const PdGains& gains = mode == ControlMode::kTrain ? settings_.train : settings_.test;
   const Vec2 lambda = gains.kp.cwiseQuotient(gains.kd);  // Lambda = Kd^-1 Kp
 
@@ -79,7 +79,7 @@ ControlOutput AdaptiveController::update(const JointState& state, const DesiredS
   const Vec2 dq_r = desired.dq - lambda.cwiseProduct(out.e);      // code's sign convention
   const Vec2 ddq_r = desired.ddq - lambda.cwiseProduct(de);
 
-  const Mat29 y = regressorControl(state.q, state.dq, dq_r, ddq_r);
+  const Mat29 y = regressorControl(angles, state.dq, dq_r, ddq_r);
   for (int i = 0; i < kJoints; ++i) {
     out.s_delta[i] = deadzone(out.s[i], settings_.deadzone_phi) * active_mask_[i];
     out.friction_nm[i] = learnedFriction(i, state.dq[i]);

@@ -70,7 +70,7 @@ void ResidualEstimator::reset(const Vec2& residual0) noexcept {
   started_ = true;
 }
 
-Vec2 ResidualEstimator::update(const LearnedModel& model, const Vec2& q, const Vec2& dq, const Vec2& ddq_raw,
+Vec2 ResidualEstimator::update(const LearnedModel& model, const JointAngles& q, const Vec2& dq, const Vec2& ddq_raw,
                                const Vec2& tau_actual, const Vec2& dq_desired,
                                const Vec2& ddq_desired) noexcept {
   for (int i = 0; i < kJoints; ++i) ddq_filtered_[i] = accel_filter_[i].filter(ddq_raw[i]);
@@ -127,7 +127,7 @@ bool MomentumObserver::configure(const MomentumObserverSettings& settings, doubl
   return true;
 }
 
-void MomentumObserver::reset(const LearnedModel& model, const Vec2& q, const Vec2& dq) noexcept {
+void MomentumObserver::reset(const LearnedModel& model, const JointAngles& q, const Vec2& dq) noexcept {
   const Vec2 f = friction(model, dq, settings_.friction_velocity == FrictionVelocity::kByMotion
                                           ? 0.0
                                           : settings_.reversal_ramp_rad_s);
@@ -158,7 +158,7 @@ Vec2 MomentumObserver::friction(const LearnedModel& model, const Vec2& v, double
   return f;
 }
 
-Vec2 MomentumObserver::update(const LearnedModel& model, const Vec2& q, const Vec2& dq, const Vec2& tau_actual,
+Vec2 MomentumObserver::update(const LearnedModel& model, const JointAngles& q, const Vec2& dq, const Vec2& tau_actual,
                               const Vec2& dt_s, const Vec2& dq_desired, const Vec2& ddq_desired) noexcept {
   if (!started_) reset(model, q, dq);
   if (torque_reset_pending_) tau_previous_ = tau_smoothed_ = tau_actual;

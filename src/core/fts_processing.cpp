@@ -8,8 +8,8 @@ namespace {
 Vec3 flipY(const Vec3& v, bool flip) { return flip ? Vec3(v[0], -v[1], v[2]) : v; }
 }  // namespace
 
-Mat33 sensorToWorld(const Vec2& q) {
-  const double s1 = std::sin(q[0]), c1 = std::cos(q[0]), s2 = std::sin(q[1]), c2 = std::cos(q[1]);
+Mat33 sensorToWorld(const JointAngles& q) {
+  const double s1 = q.s1, c1 = q.c1, s2 = q.s2, c2 = q.c2;
   Mat33 r;  // (3-7)
   r << c1 * c2, -c1 * s2, -s1,  //
       s2, c2, 0.0,              //
@@ -17,7 +17,7 @@ Mat33 sensorToWorld(const Vec2& q) {
   return r;
 }
 
-FtsForces processFts(const FtsSettings& s, const Wrench& raw, const Vec2& q, const Mat32& jacobian) noexcept {
+FtsForces processFts(const FtsSettings& s, const Wrench& raw, const JointAngles& q, const Mat32& jacobian) noexcept {
   const Mat33 r = sensorToWorld(q);
   FtsForces out;
   out.world_n = r * (flipY(raw.force_n, s.flip_y) - s.force_offset_n);

@@ -5,21 +5,21 @@
 
 namespace armd {
 
-Vec3 forwardKinematics(const LinkLengths& links, const Vec2& q) {
-  const double s1 = std::sin(q[0]);
-  const double c1 = std::cos(q[0]);
-  const double s2 = std::sin(q[1]);
-  const double c2 = std::cos(q[1]);
+Vec3 forwardKinematics(const LinkLengths& links, const JointAngles& q) {
+  const double s1 = q.s1;
+  const double c1 = q.c1;
+  const double s2 = q.s2;
+  const double c2 = q.c2;
   // (3-1)
   return Vec3(links.l2_m * c1 * c2 - links.l1_m * s1, links.l2_m * s2,
               links.l2_m * s1 * c2 + links.l1_m * c1);
 }
 
-Mat32 translationalJacobian(const LinkLengths& links, const Vec2& q) {
-  const double s1 = std::sin(q[0]);
-  const double c1 = std::cos(q[0]);
-  const double s2 = std::sin(q[1]);
-  const double c2 = std::cos(q[1]);
+Mat32 translationalJacobian(const LinkLengths& links, const JointAngles& q) {
+  const double s1 = q.s1;
+  const double c1 = q.c1;
+  const double s2 = q.s2;
+  const double c2 = q.c2;
   Mat32 j;  // (3-2), corrected
   j << -links.l2_m * s1 * c2 - links.l1_m * c1, -links.l2_m * c1 * s2,  //
       0.0, links.l2_m * c2,                                              //

@@ -281,6 +281,8 @@ CycleStatus ControlCycle::readInputs(CycleFrame* f) noexcept {
 CycleStatus ControlCycle::estimateState(CycleFrame* f) noexcept {
   FlightRecord& rec = *flight_;
   estimator_.update(f->q, f->dt);
+  f->angles = JointAngles(estimator_.q());
+  f->jacobian = translationalJacobian(config_.arm.links, f->angles);  // (3-2)
   t_s_ = f->in.sample_time_s[0] - start_time_s_;
   score_.t_s = t_s_;
   for (int i = 0; i < kJoints; ++i) {
@@ -316,10 +318,10 @@ CycleStatus ControlCycle::estimateForces(CycleFrame* f) noexcept {
   if (config_.fts.enabled && (!f->in.fts_valid || !f->in.fts_raw.force_n.allFinite())) {
     return fault(kFaultSensor, -1, "force/torque sensor gave no valid reading", 0, CycleStatus::kHardwareFault);
   }
-  if (!estimateForce(f->in, f->tau_meas, f->dt, f->traj.desired)) {
+  if (!estimateForce(*f, f->traj.desired)) {
     return fault(kFaultEstimate, -1, "force estimate is not finite", 0, CycleStatus::kSafetyStop);
   }
-  if (detectCollision(f->tau_meas, f->dt, f->traj.desired)) f->traj = trajectory_.sample(t_s_);  // the reaction's motion
+  if (detectCollision(*f, f->traj.desired)) f->traj = trajectory_.sample(t_s_);  // the reaction's motion
   phase_ = f->traj.phase;
   const PhaseSpec& phase = *f->traj.spec;
   const bool adapts = phase.adapts() && !force_test_mode_;
@@ -373,7 +375,7 @@ void ControlCycle::control(CycleFrame* f) noexcept {
     f->desired = DesiredState{};
     f->desired.q = state.q;
   }
-  f->out = complying_ ? complyOutput(state) : controller_.update(state, f->desired, f->mode, f->adapting);
+  f->out = complying_ ? complyOutput(state) : controller_.update(state, f->angles, f->desired, f->mode, f->adapting);
   // The dither (controller.dither) serves the estimators in a planned test hold: never in
   // training, in an operator hold or retrain (an override), or without an estimator.
   const DitherSettings& dither = config_.controller.dither;
@@ -508,12 +510,11 @@ void ControlCycle::recordCycle(const CycleFrame& f) noexcept {
   if (stats_.cycles % params_every_ == 0) recordParams();
 }
 
-bool ControlCycle::estimateForce(const RawInputs& in, const Vec2& tau_meas, const Vec2& dt,
-                                 const DesiredState& desired) noexcept {
+bool ControlCycle::estimateForce(const CycleFrame& f, const DesiredState& desired) noexcept {
   const EstimatorSettings& est = config_.estimator;
-  const Mat32 j = translationalJacobian(config_.arm.links, estimator_.q());
-  if (config_.fts.enabled && in.fts_valid) {
-    f_sensor_ = processFts(config_.fts.processing, in.fts_raw, estimator_.q(), j).projected_n;
+  const Mat32& j = f.jacobian;
+  if (config_.fts.enabled && f.in.fts_valid) {
+    f_sensor_ = processFts(config_.fts.processing, f.in.fts_raw, f.angles, j).projected_n;
   }
   // The truth where the plant knows it (NaN on the rig): recorded for the scorers, which
   // project it (src/scoring); the cycle never acts on it.
@@ -521,12 +522,12 @@ bool ControlCycle::estimateForce(const RawInputs& in, const Vec2& tau_meas, cons
   if (!est.enabled) return true;
 
   const LearnedModel model{&controller_};
-  tau_residual_ = residual_.update(model, estimator_.q(), estimator_.dq(), estimator_.ddqRaw(), tau_meas, desired.dq,
+  tau_residual_ = residual_.update(model, f.angles, estimator_.dq(), estimator_.ddqRaw(), f.tau_meas, desired.dq,
                                   desired.ddq);
   for (int i = 0; i < kJoints; ++i) {
     if (residual_.released(i)) momentum_.releaseHold(i);  // a real force arrived in the reversal window
   }
-  tau_momentum_ = momentum_.update(model, estimator_.q(), estimator_.dq(), tau_meas, dt, desired.dq, desired.ddq);
+  tau_momentum_ = momentum_.update(model, f.angles, estimator_.dq(), f.tau_meas, f.dt, desired.dq, desired.ddq);
   auto pick = [&](EstimatorKind kind) { return kind == EstimatorKind::kResidual ? tau_residual_ : tau_momentum_; };
   stages_main_ = post_main_.update(pick(est.main), desired.dq, j);
   f_main_ = stages_main_.force_n;
@@ -538,7 +539,7 @@ bool ControlCycle::estimateForce(const RawInputs& in, const Vec2& tau_meas, cons
   return f_main_.allFinite() && f_shadow_.allFinite();
 }
 
-bool ControlCycle::detectCollision(const Vec2& tau_meas, const Vec2& dt, const DesiredState& nominal) noexcept {
+bool ControlCycle::detectCollision(const CycleFrame& f, const DesiredState& nominal) noexcept {
   // The true contact (latency's onset, the peak) is the scorer's, from this record.
   score_.has_truth = 1;
   for (int k = 0; k < 3; ++k) score_.f_true_n[k] = f_true_[k];
@@ -551,10 +552,9 @@ bool ControlCycle::detectCollision(const Vec2& tau_meas, const Vec2& dt, const D
 
   // The detection path: its own observer, never held, and its force by (3-5).
   const LearnedModel model{&controller_};
-  tau_detect_ = detect_observer_.update(model, estimator_.q(), estimator_.dq(), tau_meas, dt, nominal.dq, nominal.ddq);
-  const Mat32 j = translationalJacobian(config_.arm.links, estimator_.q());
+  tau_detect_ = detect_observer_.update(model, f.angles, estimator_.dq(), f.tau_meas, f.dt, nominal.dq, nominal.ddq);
   const EstimatorSettings& est = config_.estimator;
-  f_detect_ = transposePseudoInverse(j, est.post.pinv_min_singular_m, est.post.pinv_damping_m).value * tau_detect_;
+  f_detect_ = transposePseudoInverse(f.jacobian, est.post.pinv_min_singular_m, est.post.pinv_damping_m).value * tau_detect_;
   const CollisionUpdate u = collision_.update(t_s_, tau_detect_, f_detect_, nominal.dq, nominal.ddq);
 
   if (collision_.armed() && u.level == ContactLevel::kNone && !collision_.eventOpen()) {  // the headroom

@@ -88,8 +88,12 @@ class AdaptiveController {
   bool configure(const ControllerSettings& settings);
 
   // One cycle. Adapts a_hat, the RBF and hinge coefficients only if `adapt` is true.
-  ControlOutput update(const JointState& state, const DesiredState& desired, ControlMode mode,
-                       bool adapt) noexcept;
+  // `angles` are state.q's (a cycle computes them once for all its model terms).
+  ControlOutput update(const JointState& state, const JointAngles& angles, const DesiredState& desired,
+                       ControlMode mode, bool adapt) noexcept;
+  ControlOutput update(const JointState& state, const DesiredState& desired, ControlMode mode, bool adapt) noexcept {
+    return update(state, JointAngles(state.q), desired, mode, adapt);
+  }
 
   const Vec9& aHat() const { return a_hat_; }
   void setAHat(const Vec9& a) { a_hat_ = a; }

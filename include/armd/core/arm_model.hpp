@@ -17,22 +17,22 @@ namespace armd {
 Vec9 nominalParameters();
 
 // Inertia matrix H(q) + G^2 I_m of.
-Mat22 inertiaMatrix(const Vec9& a, const Vec2& q);
+Mat22 inertiaMatrix(const Vec9& a, const JointAngles& q);
 
 // C(q, dq) dq of. Only the product is right; see coriolisMatrixChristoffel.
-Vec2 coriolisTorque(const Vec9& a, const Vec2& q, const Vec2& dq);
+Vec2 coriolisTorque(const Vec9& a, const JointAngles& q, const Vec2& dq);
 
 // Gravity torque g(q) of.
-Vec2 gravityTorque(const Vec9& a, const Vec2& q);
+Vec2 gravityTorque(const Vec9& a, const JointAngles& q);
 
 // Christoffel-consistent C(q, dq) built from the inertia parameters a2 and a4, so that
 // dH/dt - 2C is skew-symmetric (SPEC 3). Needed by a momentum observer.
-Mat22 coriolisMatrixChristoffel(const Vec9& a, const Vec2& q, const Vec2& dq);
+Mat22 coriolisMatrixChristoffel(const Vec9& a, const JointAngles& q, const Vec2& dq);
 
 // Regressor for estimation, Y(q, dq, ddq) of: Y a = H ddq + C dq + g.
-Mat29 regressorEstimation(const Vec2& q, const Vec2& dq, const Vec2& ddq);
+Mat29 regressorEstimation(const JointAngles& q, const Vec2& dq, const Vec2& ddq);
 
 // Regressor of the control law, Y(q, dq, dq_r, ddq_r) of.
-Mat29 regressorControl(const Vec2& q, const Vec2& dq, const Vec2& dq_r, const Vec2& ddq_r);
+Mat29 regressorControl(const JointAngles& q, const Vec2& dq, const Vec2& dq_r, const Vec2& ddq_r);
 
 }  // namespace armd

@@ -71,9 +71,9 @@ class ResidualEstimator {
 
   // One cycle; returns the filtered residual tau_ext [N m]. dq_desired / ddq_desired (the
   // nominal trajectory) only drive the reversal hold; the overload without them never holds.
-  Vec2 update(const LearnedModel& model, const Vec2& q, const Vec2& dq, const Vec2& ddq_raw, const Vec2& tau_actual,
+  Vec2 update(const LearnedModel& model, const JointAngles& q, const Vec2& dq, const Vec2& ddq_raw, const Vec2& tau_actual,
               const Vec2& dq_desired, const Vec2& ddq_desired) noexcept;
-  Vec2 update(const LearnedModel& model, const Vec2& q, const Vec2& dq, const Vec2& ddq_raw,
+  Vec2 update(const LearnedModel& model, const JointAngles& q, const Vec2& dq, const Vec2& ddq_raw,
               const Vec2& tau_actual) noexcept {
     return update(model, q, dq, ddq_raw, tau_actual, Vec2::Zero(), Vec2::Zero());
   }
@@ -144,12 +144,12 @@ struct MomentumObserverSettings {
 class MomentumObserver {
  public:
   bool configure(const MomentumObserverSettings& settings, double rate_hz, const ReversalHoldSettings& hold = {});
-  void reset(const LearnedModel& model, const Vec2& q, const Vec2& dq) noexcept;
+  void reset(const LearnedModel& model, const JointAngles& q, const Vec2& dq) noexcept;
   // Each joint integrates over its own sample interval dt_s. dq_desired / ddq_desired (the
   // nominal trajectory) only drive the reversal hold; the overload without them never holds.
-  Vec2 update(const LearnedModel& model, const Vec2& q, const Vec2& dq, const Vec2& tau_actual, const Vec2& dt_s,
+  Vec2 update(const LearnedModel& model, const JointAngles& q, const Vec2& dq, const Vec2& tau_actual, const Vec2& dt_s,
               const Vec2& dq_desired, const Vec2& ddq_desired) noexcept;
-  Vec2 update(const LearnedModel& model, const Vec2& q, const Vec2& dq, const Vec2& tau_actual,
+  Vec2 update(const LearnedModel& model, const JointAngles& q, const Vec2& dq, const Vec2& tau_actual,
               const Vec2& dt_s) noexcept {
     return update(model, q, dq, tau_actual, dt_s, Vec2::Zero(), Vec2::Zero());
   }

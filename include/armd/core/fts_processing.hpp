@@ -30,7 +30,7 @@ struct Wrench {
 };
 
 // Sensor-to-world rotation (3-7).
-Mat33 sensorToWorld(const Vec2& q);
+Mat33 sensorToWorld(const JointAngles& q);
 
 struct FtsForces {
   Vec3 world_n = Vec3::Zero();      // after offsets, rotation and weight compensation
@@ -38,7 +38,7 @@ struct FtsForces {
   Vec3 world_moment_nm = Vec3::Zero();
 };
 
-FtsForces processFts(const FtsSettings& settings, const Wrench& raw, const Vec2& q, const Mat32& jacobian) noexcept;
+FtsForces processFts(const FtsSettings& settings, const Wrench& raw, const JointAngles& q, const Mat32& jacobian) noexcept;
 
 // What the sensor reads (sensor frame, left-handed, offsets included, no noise) when the
 // environment applies f_contact (world) to the end effector.

@@ -16,10 +16,10 @@ struct LinkLengths {
 };
 
 // End-effector position (3-1).
-Vec3 forwardKinematics(const LinkLengths& links, const Vec2& q);
+Vec3 forwardKinematics(const LinkLengths& links, const JointAngles& q);
 
 // Translational Jacobian (3-2), with the - L1 s1 term of row 3 the printed equation lost.
-Mat32 translationalJacobian(const LinkLengths& links, const Vec2& q);
+Mat32 translationalJacobian(const LinkLengths& links, const JointAngles& q);
 
 // Result of a guarded pseudo-inverse: `ok` is false when J^T J was too close to singular
 // to invert and the damped (least-squares) solution was used instead.

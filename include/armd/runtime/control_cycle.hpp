@@ -157,6 +157,8 @@ class ControlCycle {
   struct CycleFrame {
     RawInputs in;
     Vec2 q = Vec2::Zero(), dt = Vec2::Zero(), tau_meas = Vec2::Zero();
+    JointAngles angles{Vec2::Zero()};  // the state estimate's q with its sines and cosines, once per cycle
+    Mat32 jacobian = Mat32::Zero();    // (3-2) at that q
     TrajectorySample traj;          // the plan's (or a reaction's) nominal
     DesiredState desired;           // what the controller tracks (after the admittance loop)
     bool adapting = false;
@@ -180,9 +182,9 @@ class ControlCycle {
   CycleStatus readJoints(const RawInputs& in, Vec2* q, Vec2* dt) noexcept;  // kRunning or the fault
   CycleStatus fault(std::uint32_t flag, int joint, const char* what, int err, CycleStatus status) noexcept;
   // Runs both estimators, their post-processing, the FTS chain and the reference.
-  bool estimateForce(const RawInputs& in, const Vec2& tau_meas, const Vec2& dt, const DesiredState& desired) noexcept;
+  bool estimateForce(const CycleFrame& f, const DesiredState& desired) noexcept;
   // The detection path, the events and the reaction (issue 19); true if a reaction began.
-  bool detectCollision(const Vec2& tau_meas, const Vec2& dt, const DesiredState& nominal) noexcept;
+  bool detectCollision(const CycleFrame& f, const DesiredState& nominal) noexcept;
   void react(CollisionReaction reaction) noexcept;
   Vec2 retreatTarget(const Vec2& q) const noexcept;
   ControlOutput complyOutput(const JointState& state) const noexcept;
