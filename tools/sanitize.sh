@@ -1,18 +1,31 @@
 #!/usr/bin/env bash
-# The unit and integration tests once more with AddressSanitizer and UndefinedBehavior-
-# Sanitizer (GCC) in build-asan/ (issue 11). The malloc-counting tests and the TSan test
-# are left out: they cannot share a process with ASan. The MuJoCo tests are left to the
-# normal build (an uninstrumented library, and minutes of simulation under ASan).
+# The unit and integration tests once more under AddressSanitizer and UndefinedBehavior-
+# Sanitizer (issues 11 and 20), from the one instrumented clang build in build-san/
+# (tools/san_build.sh), which also holds the libFuzzer targets that tools/fuzz.sh runs.
+# Every test binary there is compiled with -fsanitize=fuzzer-no-link and links without
+# libFuzzer; the fuzz-corpus replays (FuzzReplay.*) run under the sanitizers too.
+#
+# Left out, as before the builds were merged:
+# - the malloc-counting tests (AllocationCounter, *AllocatesNothing, *WithoutAllocation,
+#   NoAllocation; armd_alloc_tests, armd_comedi_alloc_tests): they interpose malloc, and
+#   ASan owns it in the same process;
+# - SpscQueueUnderThreadSanitizer: TSan cannot share a process with ASan;
+# - the MuJoCo tests (armd_mujoco_tests, FuzzReplay.mjcf): an uninstrumented library and
+#   minutes of simulation under ASan; the normal build runs them, and tools/fuzz.sh fuzzes
+#   the MJCF reader (its corpus and regressions included) with ASan and UBSan.
+# Left out since issue 20 (the normal build runs them all; here they would repeat minutes
+# of simulated training through code paths the shorter tests already cover):
+# - RigWorkflow.*: the rig's workflow, ten 600 s trainings and task runs on the rig-like
+#   plant, each the same cycle the Cli*/ControlCycle/SimBackend tests run for seconds;
+# - Sweep.*: tools/armd-sweep's local and Slurm runs (a Python driver of whole trainings).
+# (<binary>_NOT_BUILT: the placeholder test CTest adds for a test binary not built here.)
+#
+#   tools/sanitize.sh [extra ctest arguments, e.g. -R Config]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-launcher=()
-command -v ccache > /dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DARMD_SANITIZE=address,undefined \
-  -DARMD_BUILD_BENCH=OFF "${launcher[@]}" > /dev/null
-targets=(armd armd_core_tests armd_runtime_tests fuzz_config_replay fuzz_learned_params_replay
-         fuzz_force_csv_replay fuzz_command_line_replay)
-[ -f build-asan/tests/comedi/CTestTestfile.cmake ] && targets+=(armd_comedi_tests armd_comedi_reallib_tests)
-cmake --build build-asan -j "$(nproc)" --target "${targets[@]}"
+bash tools/san_build.sh tests
+exclude='FuzzReplay\.mjcf|SpscQueueUnderThreadSanitizer|AllocationCounter|AllocatesNothing|WithoutAllocation|NoAllocation'
+exclude+='|armd_alloc_tests_NOT_BUILT|armd_comedi_alloc_tests_NOT_BUILT|armd_mujoco_tests_NOT_BUILT'
+exclude+='|^RigWorkflow\.|^Sweep\.'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-asan --output-on-failure -j "$(nproc)" \
-  -E 'FuzzReplay.mjcf|SpscQueueUnderThreadSanitizer|AllocationCounter|AllocatesNothing|WithoutAllocation|NoAllocation|armd_alloc_tests_NOT_BUILT|armd_comedi_alloc_tests_NOT_BUILT|armd_mujoco_tests_NOT_BUILT'
+  ctest --test-dir build-san --output-on-failure -j "$(nproc)" -E "$exclude" "$@"

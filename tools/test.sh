@@ -1,15 +1,25 @@
 #!/usr/bin/env bash
-# Builds armd (installing missing packages first) and runs every test with CTest; then
-# the same unit tests under ASan + UBSan (tools/sanitize.sh) and each libFuzzer target for
-# FUZZ_SECONDS (tools/fuzz.sh, 60 s by default). ARMD_QUICK_TEST=1 runs CTest only.
+# The README's test command. Builds armd in build/ (Release, installing missing packages
+# first: tools/setup.sh) and runs every test with CTest; then one instrumented clang build
+# in build-san/ (ASan + UBSan, with libFuzzer coverage: tools/san_build.sh) serves both the
+# unit and integration tests under the sanitizers (tools/sanitize.sh, which says what it
+# leaves to the normal build) and each libFuzzer target for FUZZ_SECONDS (tools/fuzz.sh, 25 s
+# by default, two targets at a time on two cores; .ci/run fuzzes longer). About 15 min on
+# a fresh clone on 2 cores, package installs aside; each stage prints its time.
+# ARMD_QUICK_TEST=1 runs the Release CTest only.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+stage_start=$SECONDS
+stage() { echo "test.sh: $1 took $((SECONDS - stage_start)) s"; stage_start=$SECONDS; }
+
 bash tools/setup.sh
+stage "Release build (tools/setup.sh)"
 ctest --test-dir build --output-on-failure -j "$(nproc)"
+stage "Release ctest"
 [ "${ARMD_QUICK_TEST:-0}" = 1 ] && exit 0
 
 # Needed only by the sanitizer and fuzzing runs.
-test_packages=(clang-14 libfuzzer-14-dev libclang-rt-14-dev)
+test_packages=(clang-14 libfuzzer-14-dev libclang-rt-14-dev ninja-build)
 missing=()
 for p in "${test_packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2> /dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -20,5 +30,10 @@ if [ ${#missing[@]} -gt 0 ]; then
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
+stage "clang and libFuzzer packages"
+bash tools/san_build.sh all  # sanitizer tests and fuzz targets in one build call
+stage "instrumented build (build-san/)"
 bash tools/sanitize.sh
+stage "sanitizer ctest"
 bash tools/fuzz.sh
+stage "fuzzing"
