@@ -17,6 +17,11 @@
 # of simulated training through code paths the shorter tests already cover):
 # - RigWorkflow.*: the rig's workflow, ten 600 s trainings and task runs on the rig-like
 #   plant, each the same cycle the Cli*/ControlCycle/SimBackend tests run for seconds;
+# - SimCollision.AgainstAWall*, .ACollisionInsideAReversalWindow*, .NoFalseDetection*: ten
+#   more 600 s trainings with tracking (config/sim_collision.yaml with another push, push
+#   time, a wall or no push; sim_train, sim_estimate_dynamic), through the code that
+#   SimCollision.TheImpactIsCaught... (kept: all three reactions) and the Cli* tests run
+#   here; the wall's plant code runs here in CliCompliance.WallSettles...;
 # - Sweep.*: tools/armd-sweep's local and Slurm runs (a Python driver of whole trainings).
 # (<binary>_NOT_BUILT: the placeholder test CTest adds for a test binary not built here.)
 #
@@ -26,6 +31,6 @@ cd "$(dirname "$0")/.."
 bash tools/san_build.sh tests
 exclude='FuzzReplay\.mjcf|SpscQueueUnderThreadSanitizer|AllocationCounter|AllocatesNothing|WithoutAllocation|NoAllocation'
 exclude+='|armd_alloc_tests_NOT_BUILT|armd_comedi_alloc_tests_NOT_BUILT|armd_mujoco_tests_NOT_BUILT'
-exclude+='|^RigWorkflow\.|^Sweep\.'
+exclude+='|^RigWorkflow\.|^SimCollision\.(AgainstAWall|ACollisionInsideAReversalWindow|NoFalseDetection)|^Sweep\.'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-san --output-on-failure -j "$(nproc)" -E "$exclude" "$@"
