@@ -35,6 +35,7 @@ add_executable(armd_runtime_tests
   runtime/test_inputs.cpp
   runtime/test_outputs.cpp
   runtime/test_collision.cpp
+  scoring/test_cycle_scoring.cpp
 )
 target_link_libraries(armd_runtime_tests PRIVATE armd_app GTest::gtest GTest::gtest_main)
 target_compile_definitions(armd_runtime_tests PRIVATE

@@ -1,0 +1,193 @@
+// The cycle scorer (issue 20): what used to be scored inside the control cycle, from the
+// per-cycle records on the logger side.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "armd/core/arm_model.hpp"
+#include "armd/core/kinematics.hpp"
+#include "armd/runtime/config.hpp"
+#include "armd/scoring/cycle_scoring.hpp"
+
+namespace armd {
+namespace {
+
+Config scoringConfig() {
+  LoadedConfig loaded;
+  loadConfig(std::string(ARMD_SOURCE_DIR) + "/config/sim_train.yaml", {}, &loaded);
+  return loaded.config;
+}
+
+CycleScoreRecord emptyRecord(double t_s) {
+  CycleScoreRecord r{};
+  r.t_s = t_s;
+  r.validation_phase = -1;
+  r.new_event = -1;
+  return r;
+}
+
+ParamsRecord modelOf(const Vec9& a) {
+  ParamsRecord p{};
+  for (int k = 0; k < kParams; ++k) p.a_hat[k] = a[k];
+  return p;
+}
+
+// Along a validation phase, a command equal to the frozen model's torque scores 0 %, and
+// a command 10 % above it scores 10 / 110 of the command's RMS (the low-passed sums too,
+// once the filter has settled).
+TEST(CycleScorer, ValidationScoresTheCommandAgainstTheFrozenModel) {
+  const Config cfg = scoringConfig();
+  for (const double excess : {0.0, 0.1}) {
+    CycleScorer scorer;
+    std::string error;
+    ASSERT_TRUE(scorer.configure(cfg, &error)) << error;
+    SpscQueue<ParamsRecord> models(4);
+    const Vec9 a = nominalParameters();
+    ASSERT_TRUE(models.tryPush(modelOf(a)));
+    AdaptiveController reference;  // the same model, to compute the commands
+    ASSERT_TRUE(reference.configure(cfg.controller));
+    reference.setAHat(a);
+    const int phase = 3;
+    const int n = 30000;
+    for (int k = 0; k < n; ++k) {
+      const double t = k / 3000.0;
+      CycleScoreRecord r = emptyRecord(t);
+      r.validation_phase = phase;
+      r.validation_model_pushed = k == 0 ? 1 : 0;
+      DesiredState d;
+      d.q = Vec2(-1.1 + 0.5 * std::sin(t), -3.1 + 0.4 * std::cos(0.7 * t));
+      d.dq = Vec2(0.5 * std::cos(t), -0.28 * std::sin(0.7 * t));
+      d.ddq = Vec2(-0.5 * std::sin(t), -0.196 * std::cos(0.7 * t));
+      const Vec2 tau = (1.0 + excess) * reference.modelTorque(d);
+      for (int i = 0; i < kJoints; ++i) {
+        r.q_nominal[i] = d.q[i];
+        r.dq_nominal[i] = d.dq[i];
+        r.ddq_nominal[i] = d.ddq[i];
+        r.tau_cmd_nm[i] = tau[i];
+      }
+      scorer.add(r, models);
+    }
+    const CycleScores& s = scorer.scores();
+    EXPECT_FALSE(s.validation_model_missing);
+    EXPECT_EQ(s.validation_samples[phase], static_cast<std::uint64_t>(n));
+    EXPECT_EQ(s.validation_samples[phase - 1], 0u);
+    for (int i = 0; i < kJoints; ++i) {
+      const double pct = 100.0 * std::sqrt(s.validation_error_sq_sum[phase][i] / s.validation_command_sq_sum[phase][i]);
+      EXPECT_NEAR(pct, 100.0 * excess / (1.0 + excess), 1e-9) << "joint " << i + 1;
+      const double lp = 100.0 * std::sqrt(s.validation_error_lowpass_sq_sum[phase][i] /
+                                          s.validation_command_lowpass_sq_sum[phase][i]);
+      EXPECT_NEAR(lp, 100.0 * excess / (1.0 + excess), 0.05) << "joint " << i + 1;  // 20 Hz low-pass of a 0.16 Hz motion
+    }
+  }
+}
+
+// Without its model (a dropped push) a validation phase is not scored, and says so.
+TEST(CycleScorer, AValidationPhaseWithoutItsModelIsNotScored) {
+  const Config cfg = scoringConfig();
+  CycleScorer scorer;
+  std::string error;
+  ASSERT_TRUE(scorer.configure(cfg, &error)) << error;
+  SpscQueue<ParamsRecord> models(4);  // empty: the push was dropped
+  CycleScoreRecord r = emptyRecord(1.0);
+  r.validation_phase = 2;
+  r.validation_model_pushed = 1;
+  scorer.add(r, models);
+  EXPECT_TRUE(scorer.scores().validation_model_missing);
+  EXPECT_EQ(scorer.scores().validation_samples[2], 0u);
+}
+
+// The true contact: its onset is the first cycle above 1 mN, an event's latency is
+// measured from it, its peak is the largest |f_true|; without truth (the rig) no onset.
+TEST(CycleScorer, TrueContactOnsetAndPeakForEachEvent) {
+  const Config cfg = scoringConfig();
+  CycleScorer scorer;
+  std::string error;
+  ASSERT_TRUE(scorer.configure(cfg, &error)) << error;
+  SpscQueue<ParamsRecord> models(4);
+  for (int k = 0; k < 3000; ++k) {
+    const double t = k / 3000.0;
+    CycleScoreRecord r = emptyRecord(t);
+    r.has_truth = 1;
+    const double f = t >= 0.5 && t < 0.7 ? 1000.0 * (t - 0.5) : 0.0;  // a ramp to 200 N, then release
+    r.f_true_n[0] = 0.6 * f;
+    r.f_true_n[2] = 0.8 * f;
+    if (k == 1524) r.new_event = 0;  // detected 8 ms after the onset
+    if (k == 2700) r.new_event = 1;  // a detection with no true contact
+    scorer.add(r, models);
+  }
+  const CycleScores& s = scorer.scores();
+  const double onset = 1501 / 3000.0;  // the first cycle with |f| > 1 mN
+  EXPECT_NEAR(s.collision_onset_s[0], onset, 1e-12);
+  EXPECT_TRUE(std::isnan(s.collision_onset_s[1]));
+  EXPECT_NEAR(s.true_force_peak_n, 1000.0 * (2099 / 3000.0 - 0.5), 1e-9);
+  EXPECT_EQ(s.records, 3000u);
+}
+
+// The headroom: the detection signal's largest magnitude while quiet, nominal and raised
+// apart; cycles inside an event (not quiet) do not count.
+TEST(CycleScorer, DetectionHeadroomOnlyWhileQuiet) {
+  const Config cfg = scoringConfig();
+  CycleScorer scorer;
+  std::string error;
+  ASSERT_TRUE(scorer.configure(cfg, &error)) << error;
+  SpscQueue<ParamsRecord> models(4);
+  CycleScoreRecord r = emptyRecord(1.0);
+  r.detection_quiet = 1;
+  r.tau_detect_nm[0] = -0.3;
+  r.tau_detect_nm[1] = 0.1;
+  r.f_detect_norm_n = 1.2;
+  scorer.add(r, models);
+  r.raised[1] = 1;
+  r.tau_detect_nm[1] = 0.25;
+  r.f_detect_norm_n = 2.0;
+  scorer.add(r, models);
+  r.detection_quiet = 0;  // inside an event
+  r.tau_detect_nm[0] = 5.0;
+  r.f_detect_norm_n = 30.0;
+  scorer.add(r, models);
+  const CycleScores& s = scorer.scores();
+  EXPECT_DOUBLE_EQ(s.quiet_max_joint_nm[0][0], 0.3);
+  EXPECT_DOUBLE_EQ(s.quiet_max_joint_nm[0][1], 0.1);
+  EXPECT_DOUBLE_EQ(s.quiet_max_joint_nm[1][1], 0.25);
+  EXPECT_DOUBLE_EQ(s.quiet_max_cartesian_n[0], 1.2);
+  EXPECT_DOUBLE_EQ(s.quiet_max_cartesian_n[1], 2.0);
+}
+
+// The logger side's task space: the reference is the truth projected by (3-6) at the
+// record's q, and the compliance displacement is p(q) - p(q_n) by (3-1).
+TEST(CycleScorer, RecordsAreCompletedFromTheirJointSpace) {
+  Config cfg = scoringConfig();
+  cfg.estimator.reference = ForceReference::kSimTruth;
+  EstimateRecord e{};
+  e.q[0] = -0.9;
+  e.q[1] = -2.8;
+  e.f_true_n[0] = 3.0;
+  e.f_true_n[1] = -1.0;
+  e.f_true_n[2] = 2.0;
+  completeEstimateRecord(cfg, &e);
+  const Mat32 j = translationalJacobian(cfg.arm.links, Vec2(e.q[0], e.q[1]));
+  const Vec3 expected = projectOntoJointSpace(j, Vec3(3.0, -1.0, 2.0), cfg.estimator.post.pinv_min_singular_m,
+                                              cfg.estimator.post.pinv_damping_m);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(e.f_reference_n[k], expected[k]);
+    EXPECT_EQ(e.f_truth_n[k], expected[k]);
+  }
+  cfg.estimator.reference = ForceReference::kSensor;
+  e.f_sensor_n[1] = 7.0;
+  completeEstimateRecord(cfg, &e);
+  EXPECT_EQ(e.f_reference_n[1], 7.0);
+  EXPECT_EQ(e.f_truth_n[1], expected[1]);  // the truth is kept beside a sensor reference
+
+  ComplianceRecord c{};
+  c.q[0] = -1.0;
+  c.q[1] = -3.0;
+  c.q_nominal[0] = -1.01;
+  c.q_nominal[1] = -3.0;
+  completeComplianceRecord(cfg, &c);
+  const Vec3 disp = forwardKinematics(cfg.arm.links, Vec2(-1.0, -3.0)) - forwardKinematics(cfg.arm.links, Vec2(-1.01, -3.0));
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(c.displacement_m[k], disp[k]);
+  EXPECT_GT(disp.norm(), 1e-3);  // 0.01 rad on the pitch joint moves the tool millimetres
+}
+
+}  // namespace
+}  // namespace armd
