@@ -13,15 +13,21 @@
 # - the MuJoCo tests (armd_mujoco_tests, FuzzReplay.mjcf): an uninstrumented library and
 #   minutes of simulation under ASan; the normal build runs them, and tools/fuzz.sh fuzzes
 #   the MJCF reader (its corpus and regressions included) with ASan and UBSan.
-# Left out since issue 20 (the normal build runs them all; here they would repeat minutes
-# of simulated training through code paths the shorter tests already cover):
-# - RigWorkflow.*: the rig's workflow, ten 600 s trainings and task runs on the rig-like
-#   plant, each the same cycle the Cli*/ControlCycle/SimBackend tests run for seconds;
-# - SimCollision.AgainstAWall*, .ACollisionInsideAReversalWindow*, .NoFalseDetection*: ten
-#   more 600 s trainings with tracking (config/sim_collision.yaml with another push, push
-#   time, a wall or no push; sim_train, sim_estimate_dynamic), through the code that
-#   SimCollision.TheImpactIsCaught... (kept: all three reactions) and the Cli* tests run
-#   here; the wall's plant code runs here in CliCompliance.WallSettles...;
+# Left out since issue 20 (the normal build runs them all). Under ASan + UBSan with the
+# fuzzer coverage of this build a simulated second costs about 15 times the Release one, and
+# a 600 s training runs the same allocation-free cycle 1.8 million times: a bad access or
+# undefined operation shows in its first seconds. So one full training through the whole
+# program stays (Cli.TrainingOnTheSimulatedArm...: config, cycle, logger-side scoring,
+# outputs, learned parameters), with the short runs of estimation from a force CSV
+# (CliForce.ForceProfileCsv...), compliance (OperatorCommands.HoldDuringACompliantPush...),
+# dither, deadlines, faults, collision and recover (CollisionRecover.AfterRecover...) and
+# every unit test; the tests that repeat whole trainings with other settings are left out:
+# - RigWorkflow.*: ten 600 s trainings and task runs on the rig-like plant per case;
+# - SimCollision.*, CollisionRecover.NothingReArms...: 600 s trainings then (4-9) tracking,
+#   with each reaction, wall, push time or none;
+# - CliForce.{Stationary,Dynamic}Estimate..., CliCompliance.*, GatedTraining.*,
+#   CliOutputs.SaveParamsIsNeverOk..., Cli.ThesisTrajectory..., Cli.VirtualClockRuns...,
+#   ComediTraining.Converges...: a training (or two) before the task each checks;
 # - Sweep.*: tools/armd-sweep's local and Slurm runs (a Python driver of whole trainings).
 # (<binary>_NOT_BUILT: the placeholder test CTest adds for a test binary not built here.)
 #
@@ -31,6 +37,8 @@ cd "$(dirname "$0")/.."
 bash tools/san_build.sh tests
 exclude='FuzzReplay\.mjcf|SpscQueueUnderThreadSanitizer|AllocationCounter|AllocatesNothing|WithoutAllocation|NoAllocation'
 exclude+='|armd_alloc_tests_NOT_BUILT|armd_comedi_alloc_tests_NOT_BUILT|armd_mujoco_tests_NOT_BUILT'
-exclude+='|^RigWorkflow\.|^SimCollision\.(AgainstAWall|ACollisionInsideAReversalWindow|NoFalseDetection)|^Sweep\.'
+exclude+='|^RigWorkflow\.|^SimCollision\.|^CollisionRecover\.NothingReArms|^CliForce\.(Stationary|Dynamic)Estimate'
+exclude+='|^CliCompliance\.|^GatedTraining\.|^CliOutputs\.SaveParamsIsNeverOk|^Cli\.ThesisTrajectory|^Cli\.VirtualClockRuns'
+exclude+='|^ComediTraining\.Converges|^Sweep\.'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-san --output-on-failure -j "$(nproc)" -E "$exclude" "$@"
