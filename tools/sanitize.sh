@@ -28,7 +28,10 @@
 # - CliForce.{Stationary,Dynamic}Estimate..., CliCompliance.*, GatedTraining.*,
 #   CliOutputs.SaveParamsIsNeverOk..., Cli.ThesisTrajectory..., Cli.VirtualClockRuns...,
 #   ComediTraining.Converges...: a training (or two) before the task each checks;
-# - Sweep.*: tools/armd-sweep's local and Slurm runs (a Python driver of whole trainings).
+# - Sweep.*: tools/armd-sweep's local and Slurm runs (a Python driver of whole trainings);
+# - CliRig.WithoutTheHardwareTrain...: a wall-clock bound (refused within 1 s) for the
+#   Release binary; the instrumented armd's start-up takes 2.2 s on a loaded machine. The
+#   real libcomedi's failure path runs here in armd_comedi_reallib_tests.
 # (<binary>_NOT_BUILT: the placeholder test CTest adds for a test binary not built here.)
 #
 #   tools/sanitize.sh [extra ctest arguments, e.g. -R Config]
@@ -39,6 +42,6 @@ exclude='FuzzReplay\.mjcf|SpscQueueUnderThreadSanitizer|AllocationCounter|Alloca
 exclude+='|armd_alloc_tests_NOT_BUILT|armd_comedi_alloc_tests_NOT_BUILT|armd_mujoco_tests_NOT_BUILT'
 exclude+='|^RigWorkflow\.|^SimCollision\.|^CollisionRecover\.NothingReArms|^CliForce\.(Stationary|Dynamic)Estimate'
 exclude+='|^CliCompliance\.|^GatedTraining\.|^CliOutputs\.SaveParamsIsNeverOk|^Cli\.ThesisTrajectory|^Cli\.VirtualClockRuns'
-exclude+='|^ComediTraining\.Converges|^Sweep\.'
+exclude+='|^ComediTraining\.Converges|^Sweep\.|^CliRig\.WithoutTheHardwareTrain'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-san --output-on-failure -j "$(nproc)" -E "$exclude" "$@"
