@@ -26,6 +26,7 @@ double FrictionModel::velocityTorque(double v) const {
 }
 
 double FrictionModel::torque(double q, double v) const {
+  if (ripple_nm == 0.0) return velocityTorque(v);  // no sin() for a term that is zero
   return velocityTorque(v) + ripple_nm * std::sin(ripple_cycles_per_rev * q + ripple_phase_rad);
 }
 
