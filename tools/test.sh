@@ -14,12 +14,10 @@ stage() { echo "test.sh: $1 took $((SECONDS - stage_start)) s"; stage_start=$SEC
 
 bash tools/setup.sh
 stage "Release build (tools/setup.sh)"
-ctest --test-dir build --output-on-failure -j "$(nproc)"
-stage "Release ctest"
-[ "${ARMD_QUICK_TEST:-0}" = 1 ] && exit 0
 
-# Needed only by the sanitizer and fuzzing runs.
-test_packages=(clang-14 libfuzzer-14-dev libclang-rt-14-dev ninja-build)
+# Needed only by the tests: clang and libFuzzer for the instrumented build, and Slurm and
+# munge for the sweep test against a real single-node Slurm (tests/sweep, docs/sweep.md).
+test_packages=(clang-14 libfuzzer-14-dev libclang-rt-14-dev ninja-build slurm-wlm munge)
 missing=()
 for p in "${test_packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2> /dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -30,7 +28,10 @@ if [ ${#missing[@]} -gt 0 ]; then
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
-stage "clang and libFuzzer packages"
+stage "test packages (clang, libFuzzer, Slurm)"
+ctest --test-dir build --output-on-failure -j "$(nproc)"
+stage "Release ctest"
+[ "${ARMD_QUICK_TEST:-0}" = 1 ] && exit 0
 bash tools/san_build.sh all  # sanitizer tests and fuzz targets in one build call
 stage "instrumented build (build-san/)"
 bash tools/sanitize.sh
