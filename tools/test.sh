@@ -4,8 +4,10 @@
 # in build-san/ (ASan + UBSan, with libFuzzer coverage: tools/san_build.sh) serves both the
 # unit and integration tests under the sanitizers (tools/sanitize.sh, which says what it
 # leaves to the normal build) and each libFuzzer target for FUZZ_SECONDS (tools/fuzz.sh, 25 s
-# by default, two targets at a time on two cores; .ci/run fuzzes longer). About 15 min on
-# a fresh clone on 2 cores, package installs aside; each stage prints its time.
+# by default, two targets at a time on two cores; .ci/run fuzzes longer). Each stage prints
+# its time: 14 min 21 s in all from a fresh clone on an otherwise idle 2-core machine
+# (issue 20: build 4.0, ctest 3.2, instrumented build 4.0, sanitizer ctest 1.8, fuzzing
+# 1.3 min), package installs aside.
 # ARMD_QUICK_TEST=1 runs the Release CTest only.
 set -euo pipefail
 cd "$(dirname "$0")/.."
