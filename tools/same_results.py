@@ -10,8 +10,7 @@ import pathlib
 import sys
 
 # summary.json keys that measure the machine, not the run.
-MACHINE_KEYS = {"timing", "wall_s", "wall_time_s", "realtime_factor", "memory", "rss_mib", "host", "started_at",
-                "log_dir", "config_sha256"}
+MACHINE_KEYS = {"timing", "wall_time_s"}
 
 
 def flatten(node, prefix=""):
@@ -53,7 +52,7 @@ def main():
                     if ja.get(k, "<absent>") != jb.get(k, "<absent>"):
                         print(f"{run.name}/summary.json {k}: {ja.get(k, '<absent>')} -> {jb.get(k, '<absent>')}")
                         problems += 1
-            elif rel.name in ("effective_config.yaml", ".armd-manifest") or rel.suffix in (".log",):
+            elif rel.name in ("effective_config.yaml", ".armd-manifest"):
                 skipped += 1  # its paths name the output tree; the manifest, inodes and times
                 continue
             elif a.read_bytes() != b.read_bytes():

@@ -17,7 +17,6 @@ run() {  # name, then armd arguments
 for c in config/sim_*.yaml config/mujoco_*.yaml; do
   name=$(basename "$c" .yaml)
   [ "$name" = sim_realtime ] && continue  # paced by the wall clock: not repeatable
-  [ "$name" = sim_train_thesis ] || [ "$name" = sim_train ] || true
   run "$name" --config "$c"
 done
 plant=config/plants/rig_like.yaml
