@@ -96,3 +96,4 @@ endif()
 # build a replay of their seed corpus and kept crashes as regression tests.
 add_subdirectory(fuzz)
 add_subdirectory(sweep)
+add_subdirectory(logformat)
