@@ -1,14 +1,24 @@
-"""Shared pieces of the armd lab plot scripts tools/plot_*.py.
+"""The one reader of armd's run directories, for tools/armd-report and tools/plot_*.py.
 
 Each script puts its own directory on sys.path and imports this module first: without
 matplotlib, numpy, pandas or PyYAML (e.g. a pyenv/venv python3 ahead of Debian's on
 PATH) the import exits 1 with a hint to use /usr/bin/python3. Messages are prefixed
-with the running script's name (plot_training, plot_force, plot_compliance); fail()
-exits 2, the code of a missing or unreadable input.
+with the running script's name (plot_training, armd-report, ...); fail() exits 2, the
+code of a missing or unreadable input.
+
+The reader raises RunDataError (naming the file) for a missing or unreadable file or a
+missing column; the command-line scripts turn it into fail() with `reading(...)`, the
+report into a note that a figure is not available.
+
+Memory: control.csv is read once per run in chunks, only the columns asked for, as
+float32 (t_s as float64, the integer flags as int64), and decimated to at most
+MAX_CONTROL_ROWS rows by keeping every n-th row (n from the file's size), so a one-hour
+log at 1 kHz (3.6 M rows) costs what a 200 k-row log does.
 """
 import argparse
 import contextlib
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -24,6 +34,16 @@ try:
 except ImportError as err:  # e.g. a pyenv/venv python3 ahead of Debian's on PATH
     sys.exit(f"{PROG}: {err}; run it with /usr/bin/python3")
 
+MAX_CONTROL_ROWS = 200_000      # rows of control.csv kept in memory (every n-th row beyond)
+CHUNK_ROWS = 100_000            # rows parsed at a time
+INTEGER_COLUMNS = ("phase", "adapting", "contact_level", "cycle", "test_mode", "clamped",
+                   "output_written", "fault_flags", "counter1_raw", "counter2_raw")
+AXES = ("x", "y", "z")
+
+
+class RunDataError(Exception):
+    """A run's file is missing or unreadable, or lacks what was asked for."""
+
 
 def warn(message):
     print(f"{PROG}: {message}", file=sys.stderr)
@@ -35,7 +55,7 @@ def fail(message):
 
 
 def argument_parser(doc, png, window=False):
-    """The options every script has: LOGDIR, -o (default LOGDIR/png), and with window
+    """The options every plot script has: LOGDIR, -o (default LOGDIR/png), and with window
     --from/--to (args.t0, args.t1) for select_window."""
     parser = argparse.ArgumentParser(description=doc.splitlines()[0])
     parser.add_argument("logdir", type=Path, help="armd log directory of a run")
@@ -55,6 +75,178 @@ def parse_args(parser):
     return args
 
 
+@contextlib.contextmanager
+def reading(logdir, *also):
+    """Turn an error reading the run's files (or one of also) into fail()."""
+    try:
+        yield
+    except RunDataError as err:
+        fail(str(err))
+    except (OSError, ValueError, yaml.YAMLError, *also) as err:
+        fail(f"{logdir}: cannot read run files: {err}")
+
+
+def column_dtype(name):
+    if name == "t_s":
+        return np.float64
+    return np.int64 if name in INTEGER_COLUMNS else np.float32
+
+
+def csv_header(path):
+    with open(path, encoding="utf-8") as f:
+        return f.readline().strip().split(",")
+
+
+def estimated_rows(path, sample_lines=2000):
+    """Rows of a CSV from its size and the mean length of its first lines (no full pass)."""
+    size_bytes = path.stat().st_size
+    with open(path, "rb") as f:
+        f.readline()  # header
+        lengths = [len(line) for _, line in zip(range(sample_lines), f)]
+    if not lengths:
+        return 0
+    return math.ceil(size_bytes / (sum(lengths) / len(lengths)))
+
+
+def read_csv_columns(path, columns, max_rows=MAX_CONTROL_ROWS):
+    """columns of a CSV, every n-th row so that at most ~max_rows are kept, read in chunks.
+    Returns (frame, n). Raises RunDataError naming the file and any absent column."""
+    if not path.is_file():
+        raise RunDataError(f"{path}: no such file")
+    try:
+        header = csv_header(path)
+    except (OSError, UnicodeDecodeError) as err:
+        raise RunDataError(f"{path}: cannot read: {err}") from err
+    absent = [c for c in columns if c not in header]
+    if absent:
+        raise RunDataError(f"{path.name}: missing columns {', '.join(absent)}")
+    wanted = [c for c in header if c in set(columns)]  # file order, no duplicates
+    stride = max(1, math.ceil(estimated_rows(path) / max_rows)) if max_rows else 1
+    parts, first_row = [], 0
+    try:
+        for chunk in pd.read_csv(path, usecols=wanted, chunksize=CHUNK_ROWS,
+                                 dtype={c: column_dtype(c) for c in wanted}):
+            keep = (np.arange(first_row, first_row + len(chunk)) % stride) == 0
+            first_row += len(chunk)
+            parts.append(chunk[keep])
+    except (OSError, ValueError, pd.errors.ParserError) as err:
+        raise RunDataError(f"{path}: cannot read: {err}") from err
+    if not parts:
+        return pd.DataFrame(columns=wanted), stride
+    return pd.concat(parts, ignore_index=True), stride
+
+
+class Run:
+    """One armd run directory; each file read at most once, on first use."""
+
+    def __init__(self, logdir, max_rows=MAX_CONTROL_ROWS):
+        self.logdir = Path(logdir)
+        self.max_rows = max_rows
+        self._cache = {}
+        self.control_stride = 1
+
+    def path(self, name):
+        return self.logdir / name
+
+    def has(self, name):
+        return self.path(name).is_file()
+
+    def _cached(self, key, load):
+        if key not in self._cache:
+            self._cache[key] = load()
+        return self._cache[key]
+
+    def _text(self, name):
+        path = self.path(name)
+        if not path.is_file():
+            raise RunDataError(f"{path}: no such file")
+        try:
+            return path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as err:
+            raise RunDataError(f"{path}: cannot read: {err}") from err
+
+    @property
+    def summary(self):
+        def load():
+            try:
+                data = json.loads(self._text("summary.json"))
+            except json.JSONDecodeError as err:
+                raise RunDataError(f"{self.path('summary.json')}: not JSON: {err}") from err
+            if not isinstance(data, dict):
+                raise RunDataError(f"{self.path('summary.json')}: not a JSON object")
+            return data
+        return self._cached("summary", load)
+
+    def _yaml(self, name, required):
+        if not required and not self.has(name):
+            return None
+        try:
+            return yaml.safe_load(self._text(name))
+        except yaml.YAMLError as err:
+            raise RunDataError(f"{self.path(name)}: not YAML: {err}") from err
+
+    @property
+    def config(self):
+        """effective_config.yaml as a dict, or None if the run has none."""
+        return self._cached("config", lambda: self._yaml("effective_config.yaml", False))
+
+    @property
+    def learned(self):
+        """learned_params.yaml (raises RunDataError if absent)."""
+        return self._cached("learned", lambda: self._yaml("learned_params.yaml", True))
+
+    @property
+    def params(self):
+        """params.csv: a1..a9, RBF nodes, hinge terms over time (few rows; read whole)."""
+        def load():
+            path = self.path("params.csv")
+            if not path.is_file():
+                raise RunDataError(f"{path}: no such file")
+            try:
+                return pd.read_csv(path)
+            except (OSError, ValueError, pd.errors.ParserError) as err:
+                raise RunDataError(f"{path}: cannot read: {err}") from err
+        return self._cached("params", load)
+
+    @property
+    def fault_ring(self):
+        """fault_ring.csv (the flight recorder's last 2 s), or None if the run has none."""
+        def load():
+            if not self.has("fault_ring.csv"):
+                return None
+            path = self.path("fault_ring.csv")
+            return read_csv_columns(path, csv_header(path), max_rows=0)[0]
+        return self._cached("fault_ring", load)
+
+    def control_header(self):
+        def load():
+            path = self.path("control.csv")
+            if not path.is_file():
+                raise RunDataError(f"{path}: no such file")
+            return csv_header(path)
+        return self._cached("control_header", load)
+
+    def load_control(self, columns):
+        """Read these columns of control.csv once (decimated, see the module's note); a
+        later control() may ask for any subset of them."""
+        frame, self.control_stride = read_csv_columns(self.path("control.csv"), columns,
+                                                      self.max_rows)
+        self._cache["control"] = frame
+
+    def control(self, columns):
+        """The columns of control.csv (read now, unless load_control read them before)."""
+        frame = self._cache.get("control")
+        if frame is None or any(c not in frame.columns for c in columns):
+            self.load_control(sorted(set(columns) | set(frame.columns if frame is not None
+                                                         else [])))
+            frame = self._cache["control"]
+        return frame[list(dict.fromkeys(columns))]
+
+    def phases(self):
+        """trajectory.phases of the effective config ([] without one)."""
+        return ((self.config or {}).get("trajectory") or {}).get("phases") or []
+
+
 def require_files(logdir, names):
     missing = [name for name in names if not (logdir / name).is_file()]
     if missing:
@@ -62,45 +254,9 @@ def require_files(logdir, names):
              "of a completed run?)")
 
 
-@contextlib.contextmanager
-def reading(logdir, *also):
-    """Turn an error reading the run's files (or one of also) into fail()."""
-    try:
-        yield
-    except (OSError, ValueError, yaml.YAMLError, *also) as err:
-        fail(f"{logdir}: cannot read run files: {err}")
-
-
-def read_summary(logdir):
-    return json.loads((logdir / "summary.json").read_text())
-
-
-def read_config(logdir):
-    """effective_config.yaml, or None if the run has none."""
-    path = logdir / "effective_config.yaml"
-    return yaml.safe_load(path.read_text()) if path.is_file() else None
-
-
-def read_control(logdir, columns, hint):
-    """The columns of control.csv; fail() naming the absent ones, with hint (why)."""
-    header = pd.read_csv(logdir / "control.csv", nrows=0).columns
-    if absent := [c for c in columns if c not in header]:
-        fail(f"control.csv: missing columns {', '.join(absent)} ({hint})")
-    return pd.read_csv(logdir / "control.csv", usecols=columns)
-
-
-def load_test_run(logdir, columns, hint):
-    """{"control": the columns of control.csv, "summary": ...} and the effective config
-    (None if absent) of a run, failing on missing or unreadable files."""
-    require_files(logdir, ("control.csv", "summary.json"))
-    with reading(logdir):
-        run = {"control": read_control(logdir, columns, hint), "summary": read_summary(logdir)}
-        return run, read_config(logdir)
-
-
 def select_window(control, t0, t1):
     """control's rows from t0 to t1 [s]; without either, the test phases (adapting == 0
-    after the last training row)."""
+    after the last training row). Raises RunDataError if the window is empty."""
     training = np.flatnonzero(control["adapting"].to_numpy() != 0)
     rows = control.iloc[training[-1] + 1:] if len(training) else control
     rows = rows[rows["adapting"] == 0]
@@ -109,6 +265,8 @@ def select_window(control, t0, t1):
         hi = control["t_s"] <= (t1 if t1 is not None else np.inf)
         rows = control[lo & hi]
     if rows.empty:
-        fail(f"no control.csv rows in the window (run spans {control['t_s'].iloc[0]:.2f}"
-             f"..{control['t_s'].iloc[-1]:.2f} s)")
+        if control.empty:
+            raise RunDataError("control.csv: no rows")
+        raise RunDataError(f"no control.csv rows in the window (run spans "
+                           f"{control['t_s'].iloc[0]:.2f}..{control['t_s'].iloc[-1]:.2f} s)")
     return rows

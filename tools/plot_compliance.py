@@ -27,13 +27,10 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import armd_logs as logs  # noqa: E402 (first: exits 1 with a hint without matplotlib & co)
+import armd_figures as figures  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
-AXES = ("x", "y", "z")
-JOINT_COLUMNS = [f"{c}{j}_rad" for j in (1, 2) for c in ("q_nominal", "q_d", "q")]
-REF_COLORS = ("navy", "saddlebrown", "darkgreen")  # darker shades of C0, C1, C2
-FORCE_COLUMNS = [f"f_{s}_{a}_n" for s in ("compliance", "ref", "true") for a in AXES]
+num = figures.num
 PUSH_COLUMNS = (  # --print: header, summary key, format, scale
     ("push [s]", "start_s", ".1f", 1), ("F [N]", "force_n", ".3f", 1),
     ("x_ss [mm]", "steady_deflection_m", ".3f", 1e3),
@@ -45,107 +42,27 @@ PUSH_COLUMNS = (  # --print: header, summary key, format, scale
 
 
 def load_run(logdir):
-    columns = (["t_s", "adapting"] + JOINT_COLUMNS
-               + [f"deflection_{a}_m" for a in AXES] + FORCE_COLUMNS)
+    logs.require_files(logdir, ("control.csv", "summary.json"))
+    run = logs.Run(logdir)
     with logs.reading(logdir, TypeError, AttributeError):  # also a config or summary askew
-        run, cfg = logs.load_test_run(logdir, columns,
-                                      "run without compliance.enabled, or an older armd?")
-        sim = (cfg or {}).get("sim") or {}
-        pushes = (sim.get("external_force") or {}).get("pushes") or []
-        run["pushes"] = [p for p in pushes if isinstance(p, dict)]
-        normal = np.asarray((sim.get("wall") or {}).get("normal") or [0, 0, 0], dtype=float)
-        comp = run["summary"].get("compliance")
-    length = np.linalg.norm(normal) if normal.shape == (3,) else 0
-    run["normal"] = normal / length if length > 0 else None
-    run["score"] = comp if isinstance(comp, dict) else {}
-    for problem, note in ((not run["score"], "summary.json has no compliance block; no scores"),
-                          (cfg is None, "no effective_config.yaml; push spans and wall force "
-                                        "not plotted")):
+        run.summary  # noqa: B018 (read now: fail early)
+        try:
+            run.control(figures.COMPLIANCE_COLUMNS)
+        except logs.RunDataError as err:
+            raise logs.RunDataError(f"{err} (run without compliance.enabled, or an older "
+                                    "armd?)") from err
+        _, _, score = figures.compliance_context(run)
+    for problem, note in ((not score, "summary.json has no compliance block; no scores"),
+                          (run.config is None, "no effective_config.yaml; push spans and wall "
+                                               "force not plotted")):
         if problem:
             logs.warn(note)
     return run
 
 
-def num(value, fmt, scale=1.0):
-    return "-" if value is None else format(value * scale, fmt)
-
-
-def push_span(run, push, t):
-    """[start, release end] of a scored push from the config, else the whole window."""
-    for p in run["pushes"]:
-        if abs(p.get("start_s", np.nan) - push["start_s"]) < 1e-6:
-            return push["start_s"], push["start_s"] + 2 * p.get("rise_s", 0) + p.get("hold_s", 0)
-    return t.iloc[0], t.iloc[-1]
-
-
-def plot_deflection(ax, run, rows):
-    t, score = rows["t_s"], run["score"]
-    norm = np.sqrt(sum(rows[f"deflection_{a}_m"] ** 2 for a in AXES))
-    ax.plot(t, norm * 1e3, color="C0", lw=1.2, label="$|\\tilde x|$")
-    for k, p in enumerate(score.get("pushes") or []):
-        fk, fit, model = (num(p.get(key), fmt, scale) for key, fmt, scale in (
-            ("expected_deflection_m", ".1f", 1e3), ("fitted_time_constant_s", ".2f", 1),
-            ("model_time_constant_s", ".2f", 1)))
-        ax.hlines((p.get("expected_deflection_m") or np.nan) * 1e3, *push_span(run, p, t),
-                  colors=f"C{k + 1}", linestyles="--", lw=1.2, label=f"push {p['start_s']:.0f}"
-                  f" s: F/k {fk} mm, $\\tau$ fit {fit} s (model {model} s)")
-    wall = score.get("wall") or {}
-    if wall.get("nominal_penetration_m") is not None:
-        ax.axhline(wall["nominal_penetration_m"] * 1e3, color="k", ls="--", lw=1,
-                   label="F/k at contact = nominal penetration")
-    drift = None if wall else score.get("no_push_drift_m")  # a wall run is never push-free
-    ax.set(title="Deflection norm" + ("" if drift is None else
-                                      f" (no-push drift {drift * 1e3:.3g} mm)"),
-           ylabel="$|\\tilde x|$ [mm]")
-
-
-def plot_wall(ax, run, rows):
-    t, n, wall = rows["t_s"], run["normal"], run["score"]["wall"]
-    ax.plot(t, rows[[f"f_true_{a}_n" for a in AXES]].to_numpy() @ n, color="k", lw=1.2,
-            label="wall normal force f_true . n")
-    if wall.get("expected_force_n") is not None:
-        ax.axhline(wall["expected_force_n"], color="C3", ls="--", lw=1.2,
-                   label=f"expected k x penetration {wall['expected_force_n']:.2f} N")
-    if wall.get("first_contact_s") is not None:
-        ax.axvline(wall["first_contact_s"], color="0.5", ls=":", lw=1, label="first contact")
-    ax.set(title=f"Wall normal force (n = {np.round(n, 3).tolist()}): "
-                 f"{wall.get('contact_losses', '?')} contact losses after first contact, "
-                 f"settled {num(wall.get('settled_force_n'), '.2f')} N", ylabel="F_n [N]")
-
-
 def make_figure(run, rows, logdir, out):
-    summary, score = run["summary"], run["score"]
-    wall = isinstance(score.get("wall"), dict) and run["normal"] is not None
-    t = rows["t_s"]
-    fig = plt.figure(figsize=(14, 13 if wall else 10.5), layout="constrained")
-    grid = fig.add_gridspec(4 if wall else 3, 2)
-    axes = [fig.add_subplot(grid[0, 0])]
-    axes += [fig.add_subplot(grid[0, 1], sharex=axes[0])]
-    axes += [fig.add_subplot(grid[r, :], sharex=axes[0]) for r in range(1, 4 if wall else 3)]
-    for j, ax in enumerate(axes[:2], start=1):
-        ax.plot(t, rows[f"q_nominal{j}_rad"], color="k", ls="--", lw=1.2, label="nominal $q_n$")
-        ax.plot(t, rows[f"q_d{j}_rad"], color="C0", lw=1.8, label="modified desired $q_d$")
-        ax.plot(t, rows[f"q{j}_rad"], color="C3", lw=0.8, label="measured $q$")
-        ax.set(title=f"Joint {j} position", ylabel=f"q{j} [rad]")
-    for k, axis in enumerate(AXES):
-        axes[2].plot(t, rows[f"f_compliance_{axis}_n"], color=f"C{k}", lw=1.2, alpha=0.8,
-                     label=f"F{axis} used")
-    for axis, color in zip(AXES, REF_COLORS):  # on top, so they show through the noise
-        axes[2].plot(t, rows[f"f_ref_{axis}_n"], color=color, lw=0.8, label=f"F{axis} reference")
-    axes[2].set(title=f"Force used by the admittance loop (source "
-                      f"{score.get('source', '?')}), world frame", ylabel="F [N]")
-    plot_deflection(axes[3], run, rows)
-    if wall:
-        plot_wall(axes[4], run, rows)
-    for ax in axes:
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize="small", loc="upper left", ncol=3 if ax is axes[2] else 1)
-    for ax in (axes[0], axes[1], axes[-1]):
-        ax.set_xlabel("t [s]")
-    losses = (score.get("wall") or {}).get("contact_losses")
-    fig.suptitle(f"armd compliance run: {logdir}  (config {summary.get('config', '?')}, "
-                 f"source {score.get('source', '?')}, t {t.iloc[0]:.1f}..{t.iloc[-1]:.1f} s"
-                 + ("" if losses is None else f", {losses} wall contact losses") + ")")
+    with logs.reading(logdir, TypeError, AttributeError):
+        fig = figures.compliance_figure(run, rows, figures.compliance_title(run, rows, logdir))
     fig.savefig(out, dpi=110)
     plt.close(fig)
 
@@ -175,12 +92,13 @@ def main():
                         help="also print the summary's compliance scores")
     args = logs.parse_args(parser)
     run = load_run(args.logdir)
-    rows = logs.select_window(run["control"], args.t0, args.t1)
+    with logs.reading(args.logdir):
+        rows = logs.select_window(run.control(figures.COMPLIANCE_COLUMNS), args.t0, args.t1)
     out = args.output or args.logdir / "compliance.png"
     make_figure(run, rows, args.logdir, out)
     print(f"wrote {out}")
     if args.print_table:
-        print_table(run["score"])
+        print_table(figures.compliance_context(run)[2])
 
 
 if __name__ == "__main__":
