@@ -145,7 +145,7 @@ def runs(work):
         ("train_rig_like",
          ["--config", "config/train.yaml", "--config", "config/plants/rig_like.yaml",
           "--set", "trajectory.phases.1.duration_s=20", "--set", "trajectory.phases.3.duration_s=10",
-          "--set", "trajectory.phases.4.duration_s=8", "--set", "trajectory.phases.5.duration_s=1"],
+          "--set", "trajectory.phases.4.duration_s=10", "--set", "trajectory.phases.5.duration_s=1"],
          0, ["validation.phases.<phase>", "hinge.positive_nm", "a_true_controller_units"]),
         ("estimate_stationary",
          ["--config", "config/sim_estimate_stationary.yaml", "--set", "trajectory.phases.1.duration_s=20",
@@ -167,10 +167,10 @@ def runs(work):
          ["--config", "config/sim_wall.yaml", "--set", "trajectory.phases.1.duration_s=20",
           "--set", "trajectory.phases.4.duration_s=4"],
          0, ["compliance.wall.settled_force_n"]),
-        ("collision",
-         ["--config", "config/sim_collision.yaml", "--set", "trajectory.phases.1.duration_s=20",
+        ("collision",  # 60 s of training: detection arms after 30 s below every threshold
+         ["--config", "config/sim_collision.yaml", "--set", "trajectory.phases.1.duration_s=60",
           "--set", "trajectory.phases.3.duration_s=10",
-          "--set", "sim.external_force.pushes=[{start_s: 30, direction: [0.396, 0.682, 0.615], peak_n: 20, "
+          "--set", "sim.external_force.pushes=[{start_s: 72, direction: [0.396, 0.682, 0.615], peak_n: 20, "
                    "rise_s: 0.02, hold_s: 0.2}]"],
          0, ["collision.events[].latency_ms"]),
         ("realtime",
@@ -199,6 +199,10 @@ def main():
     doc_path = args.doc or os.path.join(args.source_dir, "docs", "log_formats.md")
     doc, problems = parse_doc(doc_path)
     failures = list(problems)
+    by_run = {}  # message -> runs it holds for
+
+    def fail(message, run):
+        by_run.setdefault(message, []).append(run)
 
     if args.keep:
         work = os.path.abspath(args.keep)
@@ -247,24 +251,23 @@ def main():
             for run, header in seen:
                 if len(set(header)) != len(header):
                     dup = sorted({c for c in header if header.count(c) > 1})
-                    failures.append(f"{f} ({run}): repeated columns {dup}")
+                    fail(f"{f}: repeated columns {dup}", run)
                 last = -1
                 matched = set()
                 for column in header:
                     row = next((r for r in rows if not r.pattern and r.name == column), None)
                     row = row or next((r for r in rows if r.pattern and r.matches(column)), None)
                     if row is None:
-                        failures.append(f"{f} ({run}): column `{column}` is not in docs/log_formats.md")
+                        fail(f"{f}: column `{column}` is not in the document", run)
                         continue
                     matched.add(row.name)
                     if row.index < last:
-                        failures.append(f"{f} ({run}): column `{column}` comes after a column the document "
-                                        f"lists later (document line {row.line})")
+                        fail(f"{f}: column `{column}` comes after a column the document lists after it "
+                             f"(its row: line {row.line})", run)
                     last = max(last, row.index)
                 for row in rows:
                     if row.name not in matched:
-                        failures.append(f"{f} ({run}): documented column `{row.name}` (line {row.line}) "
-                                        f"is not in the header")
+                        fail(f"{f}: documented column `{row.name}` (line {row.line}) is not in the header", run)
 
         # summary.json, both ways.
         rows = doc["summary.json"]
@@ -276,24 +279,26 @@ def main():
                 exact = [r for r in hits if not r.pattern]
                 hits = exact or hits
                 if not hits:
-                    failures.append(f"summary.json ({run}): key `{p}` is not in docs/log_formats.md")
+                    fail(f"summary.json: key `{p}` is not in the document", run)
                 for r in hits:
                     present.add(r.name)
                     used.add(r.name)
             for r in rows:
                 if not r.conditional and r.name not in present:
-                    failures.append(f"summary.json ({run}): `{r.name}` is documented as written always "
-                                    f"(line {r.line}) but is missing")
+                    fail(f"summary.json: `{r.name}` is documented as written always (line {r.line}) but is missing",
+                         run)
         for r in rows:
             if r.name not in used and not r.conditional:
                 failures.append(f"summary.json: `{r.name}` (line {r.line}) is written by none of the runs")
-        unused = [r.name for r in rows if r.name not in used]
+        unused = [r.name for r in rows if r.name not in used and r.conditional]
         if unused:
             print(f"conditional keys none of these runs wrote ({len(unused)}): " + ", ".join(unused))
     finally:
         if not args.keep:
             shutil.rmtree(work, ignore_errors=True)
 
+    for message, where in by_run.items():
+        failures.append(f"{message} (runs: {', '.join(where)})")
     checked = sum(len(s) for s in csv_seen.values())
     print(f"{len(summaries)} summaries and {checked} CSV headers checked against {doc_path} "
           f"in {time.monotonic() - started:.1f} s")
