@@ -179,7 +179,9 @@ def runs(work):
           "--set", "trajectory.phases.1.joint1=[{amplitude_rad: 0.05, frequency_hz: 0.5}]",
           "--set", "trajectory.phases.1.joint2=[{amplitude_rad: 0.05, frequency_hz: 0.5}]",
           "--set", "trajectory.phases.2.duration_s=0.5", "--set", "sim.external_force.pushes=[]",
-          "--set", "realtime.socket=" + os.path.join(work, "armd.sock")],
+          "--set", "realtime.socket=" + os.path.join(work, "armd.sock"),
+          # Only the formats are checked: no deadline stop when ctest loads the machine.
+          "--set", "realtime.hard_limit_us=5000000", "--set", "realtime.max_consecutive_misses=1000000"],
          0, ["timing.wakeup_latency_us.p99", "memory.rss_max_mib"]),
         ("fault",
          ["--config", "config/sim_train.yaml", "--set", "trajectory.phases.1.duration_s=20",
