@@ -115,6 +115,7 @@ add_library(armd_app STATIC
   src/app/run_loops.cpp
   src/app/signals.cpp
   src/app/summary.cpp
+  src/app/watch.cpp
 )
 target_include_directories(armd_app PUBLIC include drivers)
 target_link_libraries(armd_app PUBLIC armd_runtime armd_scoring armd_sim PRIVATE nlohmann_json::nlohmann_json CLI11::CLI11)

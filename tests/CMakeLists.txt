@@ -35,9 +35,10 @@ add_executable(armd_runtime_tests
   runtime/test_inputs.cpp
   runtime/test_outputs.cpp
   runtime/test_collision.cpp
+  runtime/test_watch.cpp
   scoring/test_cycle_scoring.cpp
 )
-target_link_libraries(armd_runtime_tests PRIVATE armd_app GTest::gtest GTest::gtest_main)
+target_link_libraries(armd_runtime_tests PRIVATE armd_app nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 target_compile_definitions(armd_runtime_tests PRIVATE
   ARMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ARMD_BINARY="$<TARGET_FILE:armd>")
 add_dependencies(armd_runtime_tests armd)
@@ -97,3 +98,4 @@ endif()
 add_subdirectory(fuzz)
 add_subdirectory(sweep)
 add_subdirectory(logformat)
+add_subdirectory(watch)

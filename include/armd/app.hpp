@@ -39,6 +39,7 @@ struct CliOptions {
   // kCtl
   std::string socket_path = "/tmp/armd-sim.sock";
   std::string ctl_command;
+  int watch_frames = 0;                // ctl watch --frames: stop after N screens (0: until the run ends)
   // kProbe
   double probe_seconds = 30.0;
   double probe_sweep_deg = 90.0;

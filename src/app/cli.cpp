@@ -5,6 +5,7 @@
 
 #include "armd/app.hpp"
 #include "armd/runtime/command_server.hpp"
+#include "watch.hpp"
 
 namespace armd {
 
@@ -47,7 +48,12 @@ struct Parser {
         ->type_name("MS")
         ->check(CLI::Range(1, 600000))
         ->capture_default_str();
-    ctl->add_option("command", o->ctl_command, "status | hold | retrain | estimate | save-params | recover | stop")
+    ctl->add_option("--frames", o->watch_frames, "watch: stop after N screens (default 0: until the run ends)")
+        ->type_name("N")
+        ->check(CLI::Range(0, 100000000));
+    ctl->add_option("command", o->ctl_command,
+                    "status | watch | hold | retrain | estimate | save-params | recover | stop "
+                    "(watch: a live view, redrawn at 10 Hz from the daemon's status stream)")
         ->required();
     zero = app.add_subcommand("zero",
                               "write 0 V to every analogue output of the configured board (and the heartbeat line "
@@ -128,6 +134,7 @@ bool parseCommandLine(int argc, char** argv, CliOptions* o, std::string* error) 
 }
 
 int runControlClient(const CliOptions& o) {
+  if (o.ctl_command == "watch") return runWatch(o.socket_path, o.watch_frames, o.ctl_timeout_ms);
   std::string reply, error;
   if (!sendCommand(o.socket_path, o.ctl_command, &reply, &error, o.ctl_timeout_ms)) {
     std::fprintf(stderr, "armd ctl: %s\n", error.c_str());

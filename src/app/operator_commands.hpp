@@ -6,16 +6,16 @@
 
 #include "armd/runtime/config.hpp"
 #include "armd/runtime/control_cycle.hpp"
+#include "armd/runtime/latency_bins.hpp"
 #include "armd/runtime/records.hpp"
 #include "armd/runtime/spsc_queue.hpp"
 
 namespace armd {
 
-// Answers `line` (status, hold, retrain, estimate, save-params, stop). `status` is the
-// latest status record of the control thread, if `have_status`; the other commands are
-// queued for the control thread.
-// `last_save` (may be null) is the logger's account of the last save-params, reported
-// by status as last_save: {ok, t_s, age_s, error}.
+// Answers `line` (status, hold, retrain, estimate, save-params, stop). `status` reports
+// the supervisor's LiveStatus; the other commands are queued for the control thread.
+// The save report is the logger's account of the last save-params, reported by status as
+// last_save: {ok, t_s, age_s, error}.
 struct SaveReport {
   bool any = false;
   bool ok = false;
@@ -23,8 +23,29 @@ struct SaveReport {
   double age_s = 0.0;
   std::string error;
 };
+
+// What the supervisor knows of the run (issue 21): the control thread's latest status
+// record, the wake-up latencies of every cycle so far (summed from the records' bins) and
+// the logger's last save. `status` replies with it, and the `watch` stream publishes it.
+struct LiveStatus {
+  StatusRecord latest{};
+  bool have_status = false;
+  LatencyTally wakeup;
+  std::uint64_t records = 0;
+  SaveReport save;
+
+  void add(const StatusRecord& s) {
+    latest = s;
+    have_status = true;
+    wakeup.add(s.wakeup_bins, s.wakeup_window_max_us);
+    ++records;
+  }
+};
+
+// The status as one JSON object (one line), as `status` and the watch stream send it.
+std::string statusJson(const Config& cfg, const LiveStatus& live);
+
 std::string handleOperatorCommand(const std::string& line, const Config& cfg, const ControlCycle& cycle,
-                                  SpscQueue<OperatorCommand>& commands, const StatusRecord& status,
-                                  bool have_status, const SaveReport* last_save = nullptr);
+                                  SpscQueue<OperatorCommand>& commands, const LiveStatus& live);
 
 }  // namespace armd

@@ -153,13 +153,15 @@ RunOutcome RealtimeRun::run(const std::string& log_dir) {
   spdlog::info("running {} on the {} backend, real-time clock, {} Hz, SCHED_FIFO {}{}; logs in {}{}", cfg_.run.name,
                cfg_.backend, cfg_.run.rate_hz, rt.priority, loop_.result().realtime_scheduling ? "" : " (not granted)",
                log_dir, server_.isOpen() ? "; commands on " + rt.socket_path : "");
-  StatusRecord latest{};
-  bool have_status = false;
+  // The supervisor's view of the run (issue 21): `status` replies with it, and every new
+  // status record (10 Hz) is published to the `watch` subscribers.
+  LiveStatus live;
+  bool unpublished = false;  // a record arrived since the last publish
   auto drainStatus = [&] {
     StatusRecord s;
     while (status_.tryPop(s)) {
-      latest = s;
-      have_status = true;
+      live.add(s);
+      unpublished = true;
     }
   };
   double next_status = monotonicS() + rt.status_period_s;
@@ -176,8 +178,8 @@ RunOutcome RealtimeRun::run(const std::string& log_dir) {
         // to the disk is answered busy, never "ok" without being written (issue 11).
         const bool save = line == "save-params";
         if (save && !logs_.tryRequestSave()) return std::string("error: busy, the previous save-params is not written yet; try again");
-        const SaveReport report = saveReport(logs_);
-        std::string reply = handleOperatorCommand(line, cfg_, cycle_, commands_, latest, have_status, &report);
+        live.save = saveReport(logs_);
+        std::string reply = handleOperatorCommand(line, cfg_, cycle_, commands_, live);
         if (save && reply.rfind("ok", 0) != 0) logs_.cancelSaveRequest();
         if (save && reply.rfind("ok", 0) == 0) reply = awaitSave(logs_, logs_.saveRequests());
         return reply;
@@ -186,12 +188,18 @@ RunOutcome RealtimeRun::run(const std::string& log_dir) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     drainStatus();
+    if (unpublished && server_.isOpen() && server_.subscriberCount() > 0) {
+      live.save = saveReport(logs_);
+      server_.publish("status " + statusJson(cfg_, live));
+    }
+    unpublished = false;
     const double now = monotonicS();
     if (now >= next_rss) {
       rss_.sample();
       next_rss += 1.0;
     }
-    if (have_status && now >= next_status) {
+    if (live.have_status && now >= next_status) {
+      const StatusRecord& latest = live.latest;
       next_status += rt.status_period_s;
       spdlog::info("t {:.1f} s, phase {}{}, {}{}; e [{:.2e} {:.2e}] rad; a1 {:.3f} a8 {:.3f}; misses {}, overruns {}; "
                    "last wake-up {:.0f} us, compute {:.1f} us; rss {:.1f} MiB",

@@ -113,6 +113,7 @@ void CommandServer::flushClient(Client& c) {
     const ssize_t n = ::send(c.fd, c.out.data(), c.out.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
     if (n > 0) {
       c.out.erase(0, static_cast<std::size_t>(n));
+      if (c.subscribed) c.last_activity = Clock::now();  // reading the stream is activity
       continue;
     }
     if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) return;  // later
@@ -175,7 +176,12 @@ void CommandServer::readClient(Client& c, const Handler& handler, Clock::time_po
       c.closing = true;
       return;
     }
-    c.out += handler(line);
+    if (line == "watch") {
+      c.subscribed = true;
+      c.out += "ok watch";
+    } else {
+      c.out += handler(line);
+    }
     c.out += '\n';
     answered = true;
     if (c.out.size() > kMaxPendingReply) {  // the client does not read its replies
@@ -191,6 +197,7 @@ void CommandServer::serveOnce(int timeout_ms, const Handler& handler) {
   // Wake no later than the nearest client deadline.
   Clock::time_point wake = Clock::now() + std::chrono::milliseconds(timeout_ms);
   for (const Client& c : clients_) {
+    if (c.subscribed && !c.framer.hasPartialLine()) continue;  // no idle deadline
     const auto deadline = c.framer.hasPartialLine() ? c.line_started + std::chrono::milliseconds(kLineDeadlineMs)
                                                     : c.last_activity + std::chrono::milliseconds(kIdleTimeoutMs);
     if (deadline < wake) wake = deadline;
@@ -221,7 +228,7 @@ void CommandServer::serveOnce(int timeout_ms, const Handler& handler) {
     if (!c.closing && c.framer.hasPartialLine() && now - c.line_started >= std::chrono::milliseconds(kLineDeadlineMs)) {
       c.out += "error: request not completed within " + std::to_string(kLineDeadlineMs) + " ms; not executed\n";
       c.closing = true;
-    } else if (now - c.last_activity >= std::chrono::milliseconds(kIdleTimeoutMs)) {
+    } else if (!c.subscribed && now - c.last_activity >= std::chrono::milliseconds(kIdleTimeoutMs)) {
       closeClient(c);  // idle, or not reading its replies
       continue;
     }
@@ -230,6 +237,23 @@ void CommandServer::serveOnce(int timeout_ms, const Handler& handler) {
   clients_.erase(std::remove_if(clients_.begin(), clients_.end(), [](const Client& c) { return c.fd < 0; }),
                  clients_.end());
   if (ready > 0 && (fds[0].revents & POLLIN)) acceptClients(now);
+}
+
+void CommandServer::publish(const std::string& line) {
+  for (Client& c : clients_) {
+    if (c.fd < 0 || !c.subscribed || c.closing) continue;
+    if (c.out.size() + line.size() + 1 > kMaxPendingReply) {  // it stopped reading
+      closeClient(c);
+      continue;
+    }
+    c.out += line;
+    c.out += '\n';
+  }
+}
+
+int CommandServer::subscriberCount() const {
+  return static_cast<int>(std::count_if(clients_.begin(), clients_.end(),
+                                        [](const Client& c) { return c.fd >= 0 && c.subscribed; }));
 }
 
 namespace {
@@ -242,18 +266,17 @@ int remainingMs(CommandServer::Clock::time_point deadline) {
 
 }  // namespace
 
-bool sendCommand(const std::string& path, const std::string& line, std::string* reply, std::string* error,
-                 int timeout_ms) {
+int connectCommandSocket(const std::string& path, int timeout_ms, std::string* error) {
   const auto deadline = CommandServer::Clock::now() + std::chrono::milliseconds(timeout_ms);
   sockaddr_un addr;
   if (!fillAddress(path, &addr)) {
     *error = path + ": socket path too long";
-    return false;
+    return -1;
   }
   const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
   if (fd < 0) {
     *error = path + ": socket: " + std::strerror(errno);
-    return false;
+    return -1;
   }
   // A Unix socket connect fails with EAGAIN while the listen backlog is full: retry.
   while (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
@@ -264,8 +287,16 @@ bool sendCommand(const std::string& path, const std::string& line, std::string* 
     *error = path + ": " + (errno == EAGAIN ? std::string("the daemon's connection queue stays full") : std::strerror(errno)) +
              (errno == EACCES ? " (you need to be the socket's owner or in its group)" : errno == EAGAIN ? "" : " (is armd running?)");
     ::close(fd);
-    return false;
+    return -1;
   }
+  return fd;
+}
+
+bool sendCommand(const std::string& path, const std::string& line, std::string* reply, std::string* error,
+                 int timeout_ms) {
+  const auto deadline = CommandServer::Clock::now() + std::chrono::milliseconds(timeout_ms);
+  const int fd = connectCommandSocket(path, timeout_ms, error);
+  if (fd < 0) return false;
   const std::string out = line + "\n";
   std::size_t sent = 0;
   reply->clear();

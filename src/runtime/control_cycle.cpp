@@ -768,7 +768,12 @@ void ControlCycle::fillStatus(StatusRecord* s) const noexcept {
     s->dq_nominal[i] = last_nominal_.dq[i];
   }
   for (int k = 0; k < kParams; ++k) s->a_hat[k] = controller_.aHat()[k];
-  for (int k = 0; k < 3; ++k) s->f_main_n[k] = f_main_[k];
+  for (int k = 0; k < 3; ++k) {
+    s->f_main_n[k] = f_main_[k];
+    s->f_shadow_n[k] = f_shadow_[k];
+    s->f_sensor_n[k] = config_.fts.enabled ? f_sensor_[k] : std::numeric_limits<double>::quiet_NaN();
+    s->f_true_n[k] = f_true_[k];
+  }
   s->cycles = stats_.cycles;
   s->contact_level = static_cast<std::int32_t>(collision_.level());
   s->collision_armed = config_.collision.detection.enabled && collision_.armed() ? 1 : 0;

@@ -10,7 +10,9 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <iterator>
 #include <cmath>
 #include <cstring>
 
@@ -242,6 +244,8 @@ void RealtimeLoop::run() noexcept {
 
     ++result_.cycles;
     wakeup_us_.add(latency_us);
+    ++status_bins_[latencyBin(latency_us)];
+    if (latency_us > status_window_max_us_) status_window_max_us_ = latency_us;
     compute_us_.add(compute_us);
     if (latency_us > result_.worst_latency_us) result_.worst_latency_us = latency_us;
     if (latency_us + compute_us > period_us) ++result_.overruns;
@@ -262,7 +266,12 @@ void RealtimeLoop::run() noexcept {
       s.overruns = result_.overruns;
       s.last_wakeup_latency_us = latency_us;
       s.last_compute_us = compute_us;
-      status_.tryPush(s);
+      std::copy(std::begin(status_bins_), std::end(status_bins_), std::begin(s.wakeup_bins));
+      s.wakeup_window_max_us = status_window_max_us_;
+      if (status_.tryPush(s)) {  // a full queue: the counts ride on the next record
+        std::fill(std::begin(status_bins_), std::end(status_bins_), 0u);
+        status_window_max_us_ = 0.0;
+      }
     }
     if (status != CycleStatus::kRunning) {
       // The cycle's own check on the sample clock (a stalled read) is a deadline stop too.

@@ -294,5 +294,63 @@ TEST(CommandServer, TheClientTimesOutOnADaemonThatDoesNotAnswer) {
   EXPECT_LT(s, 1.0);
 }
 
+
+// The status stream (issue 21): `watch` subscribes; every published line reaches each
+// subscriber in order, a subscriber that reads is never closed as idle (an idle
+// connection beside it is), and other clients are served as before.
+TEST(CommandServer, WatchSubscribersGetEveryPublishedLineAndOutliveTheIdleTimeout) {
+  TempDir dir;
+  const std::string sock = dir / "w.sock";
+  CommandServer server;
+  std::string error;
+  ASSERT_TRUE(server.open(sock, 0600, "", &error)) << error;
+  std::atomic<bool> stop{false};
+  std::atomic<int> published{0};
+  std::thread supervisor([&] {
+    auto next = std::chrono::steady_clock::now();
+    while (!stop) {
+      server.serveOnce(10, [](const std::string& line) { return "ok " + line; });
+      if (std::chrono::steady_clock::now() >= next) {
+        next += 50ms;  // 20 Hz
+        server.publish("status {\"n\":" + std::to_string(published.load()) + "}");
+        ++published;
+      }
+    }
+  });
+  const int watcher = connectTo(sock);
+  const int idle = connectTo(sock);
+  ASSERT_GE(watcher, 0);
+  ASSERT_GE(idle, 0);
+  sendText(watcher, "watch\n");
+  const double seconds = (kIdleTimeoutMs + 1500) / 1000.0;
+  const std::string stream = readAll(watcher, kIdleTimeoutMs + 1500);
+  // The idle connection was closed by now: reading it gives end of file at once.
+  char byte;
+  EXPECT_EQ(::read(idle, &byte, 1), 0);
+  // The watcher is still served: a command on the same connection is answered.
+  sendText(watcher, "hold\n");
+  const std::string after = readAll(watcher, 300);
+  stop = true;
+  supervisor.join();
+  ::close(watcher);
+  ::close(idle);
+  ASSERT_EQ(stream.rfind("ok watch\n", 0), 0u) << stream.substr(0, 80);
+  int lines = 0, previous = -1;
+  bool in_order = true;
+  for (std::size_t pos = 9; pos < stream.size();) {
+    const std::size_t nl = stream.find('\n', pos);
+    if (nl == std::string::npos) break;
+    const std::string line = stream.substr(pos, nl - pos);
+    const int n = std::stoi(line.substr(line.find(':') + 1));
+    in_order = in_order && (previous < 0 || n == previous + 1) && line.rfind("status {\"n\":", 0) == 0;
+    previous = n;
+    ++lines;
+    pos = nl + 1;
+  }
+  EXPECT_TRUE(in_order);
+  EXPECT_GT(lines, 0.8 * 20 * seconds);  // 20 Hz for the whole read, none lost
+  EXPECT_NE(after.find("ok hold"), std::string::npos) << after;
+}
+
 }  // namespace
 }  // namespace armd

@@ -56,6 +56,7 @@ TEST(RealtimeLoop, TenThousandCyclesWithoutAllocationOrPageFaults) {
   ASSERT_TRUE(loop.start(&error, &warnings)) << error;
   // The logger's work, concurrently, as in the daemon; and a few commands.
   std::uint64_t rows = 0;
+  LatencyTally tally;  // the supervisor's live deadline statistics (issue 21)
   bool commanded = false;
   while (!loop.finished()) {
     ControlRecord r;
@@ -68,6 +69,7 @@ TEST(RealtimeLoop, TenThousandCyclesWithoutAllocationOrPageFaults) {
     }
     StatusRecord s;
     while (status.tryPop(s)) {
+      tally.add(s.wakeup_bins, s.wakeup_window_max_us);
       if (!commanded && s.t_s > 2.0) {
         commands.tryPush(OperatorCommand::kHold);
         commands.tryPush(OperatorCommand::kSaveParams);
@@ -85,6 +87,12 @@ TEST(RealtimeLoop, TenThousandCyclesWithoutAllocationOrPageFaults) {
   EXPECT_EQ(g_allocations.load(), 0u) << "heap allocations on the control thread after warm-up";
   EXPECT_EQ(control_queue.dropped(), 0u);
   EXPECT_EQ(loop.wakeupLatencyUs().count(), result.cycles);
+  // The status records' bins carry every wake-up but those after the last record (10 Hz).
+  StatusRecord last;
+  while (status.tryPop(last)) tally.add(last.wakeup_bins, last.wakeup_window_max_us);
+  EXPECT_LE(tally.count(), result.cycles);
+  EXPECT_GE(tally.count() + loaded.config.run.rate_hz / 10 + 1, result.cycles);
+  EXPECT_LE(tally.maxUs(), loop.wakeupLatencyUs().max());
   EXPECT_GT(cycle.flightRecorder().total(), cycle.flightRecorder().capacity());  // the ring wrapped
   // Page faults only mean something with the memory locked; without the privilege the
   // test says so instead of passing.

@@ -12,7 +12,11 @@
 //   kLineDeadlineMs of its first byte, or the client closes first, the client gets an error
 //   and is disconnected;
 // - an idle connection is closed after kIdleTimeoutMs; when kMaxClients are connected, the
-//   connection that has been idle longest makes room for the newcomer.
+//   connection that has been idle longest makes room for the newcomer;
+// - the line `watch` (issue 21) is answered `ok watch` by the server itself and subscribes
+//   the connection to the status stream: every line the supervisor publish()es is sent to
+//   it, until it closes. A subscriber is not idle while it reads; one that stops reading
+//   is closed when kMaxPendingReply bytes are waiting for it.
 #pragma once
 
 #include <chrono>
@@ -60,6 +64,10 @@ class CommandServer {
   // line that has arrived with handler(line), flushes replies and enforces the deadlines.
   void serveOnce(int timeout_ms, const Handler& handler);
 
+  // Queues one line (without '\n') for every `watch` subscriber; sent by serveOnce().
+  void publish(const std::string& line);
+  int subscriberCount() const;
+
   bool isOpen() const { return fd_ >= 0; }
   const std::string& path() const { return path_; }
   int clientCount() const { return static_cast<int>(clients_.size()); }
@@ -72,6 +80,7 @@ class CommandServer {
     Clock::time_point last_activity;
     Clock::time_point line_started;  // first byte of the current partial line
     bool closing = false;      // send what is in `out`, then close
+    bool subscribed = false;   // sent `watch`: receives the status stream
   };
   void acceptClients(Clock::time_point now);
   Clock::time_point accept_paused_until_{};
@@ -95,5 +104,9 @@ class CommandServer {
 // within timeout_ms).
 bool sendCommand(const std::string& path, const std::string& line, std::string* reply, std::string* error,
                  int timeout_ms = 5000);
+
+// Client side: a non-blocking connection to the daemon's socket, or -1 with a message
+// naming the socket (as sendCommand's).
+int connectCommandSocket(const std::string& path, int timeout_ms, std::string* error);
 
 }  // namespace armd

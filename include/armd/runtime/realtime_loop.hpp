@@ -86,6 +86,8 @@ class RealtimeLoop {
   SpscQueue<StatusRecord>& status_;
   TimingHistogram wakeup_us_{0.5, 50000.0};
   TimingHistogram compute_us_{0.05, 5000.0};
+  std::uint32_t status_bins_[kLatencyBins] = {};  // wake-ups since the last status record
+  double status_window_max_us_ = 0.0;
   DeadlinePolicy deadlines_;
   std::vector<unsigned char> signal_stack_;  // the control thread's alternate signal stack
   std::atomic<bool> stop_{false};

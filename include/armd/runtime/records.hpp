@@ -6,6 +6,7 @@
 
 #include "armd/core/rbf_network.hpp"
 #include "armd/core/types.hpp"
+#include "armd/runtime/latency_bins.hpp"
 
 namespace armd {
 
@@ -117,11 +118,18 @@ struct StatusRecord {
   double dq_nominal[kJoints];
   double a_hat[kParams];
   double f_main_n[3];
+  double f_shadow_n[3];        // the second estimator
+  double f_sensor_n[3];        // the JR3, processed (NaN without one)
+  double f_true_n[3];          // the simulated push (NaN on the rig)
   std::uint64_t cycles;
   std::uint64_t deadline_misses;
   std::uint64_t overruns;
   double last_wakeup_latency_us;
   double last_compute_us;
+  // The wake-up latencies of the cycles since the previous status record (latency_bins.hpp),
+  // and the largest of them.
+  std::uint32_t wakeup_bins[kLatencyBins];
+  double wakeup_window_max_us;
   // Collision detection (issue 19): ContactLevel now, armed, the reaction running
   // (CollisionReaction, 0 = none), adaptation frozen by the contact gate, events so far.
   std::int32_t contact_level;
