@@ -1,0 +1,8 @@
+# tools/armd-report (issue 21 item 1) on a short simulated run of each kind: every expected
+# figure embedded with its lines inside the axes, the targets' exit code, --targets,
+# --compare, missing inputs, the plot scripts; report.html opened in headless Chromium (no
+# missing image, more than one colour in each figure's box). Needs Debian's chromium and
+# python3-pil (tools/test.sh installs them); without them the test fails.
+add_test(NAME Report.EachKind
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_report.py $<TARGET_FILE:armd> ${PROJECT_SOURCE_DIR})
+set_tests_properties(Report.EachKind PROPERTIES TIMEOUT 300)
