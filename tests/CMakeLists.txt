@@ -97,5 +97,6 @@ endif()
 # build a replay of their seed corpus and kept crashes as regression tests.
 add_subdirectory(fuzz)
 add_subdirectory(sweep)
+add_subdirectory(report)
 add_subdirectory(logformat)
 add_subdirectory(watch)
