@@ -35,6 +35,7 @@ WINDOW_WIDTH_PX = 1280
 TRAINING = {"parameters", "rbf_coefficients", "friction", "tracking", "timing"}
 
 failures = []
+STARTED = time.monotonic()
 
 
 def check(condition, message):
@@ -253,10 +254,42 @@ def main():
     if with_mujoco:
         kinds["mujoco"] = (dirs["mujoco"], TRAINING, ("training", "MuJoCo"))
 
-    print("reports:", flush=True)
+    print(f"reports ({time.monotonic() - STARTED:.1f} s):", flush=True)
     browser = Browser()
     codes = dict(zip(kinds, parallel.map(lambda item: report(item[1][0]).returncode,
                                          kinds.items())))
+    # While the browser checks each kind's page, the pool makes the other reports.
+    targets_met, targets_mixed, targets_bad = (WORK / f"targets_{k}.yaml" for k in ("met", "mixed", "bad"))
+    targets_met.write_text("targets:\n  - {name: short run, key: sim_time_s, max: 1000000}\n"
+                           "  - {key: 'significant_error_pct.*', abs_max: 1000000}\n")
+    targets_mixed.write_text("include_defaults: true\ntargets:\n"
+                             "  - {name: impossible, key: sim_time_s, max: 1}\n"
+                             "  - {name: absent key, key: no.such.key, equals: 0}\n")
+    targets_bad.write_text("targets:\n  - {key: sim_time_s, below: 3}\n")
+    broken = WORK / "broken"
+    shutil.copytree(train, broken, ignore=shutil.ignore_patterns("report.*"))
+    (broken / "summary.json").unlink()
+    not_json = WORK / "not_json"
+    shutil.copytree(broken, not_json)
+    (not_json / "summary.json").write_text("{not json")
+    later = {
+        "compare": lambda: report("--compare", train, rig_like, "--out", WORK / "compare.html"),
+        "met": lambda: report(train, "--targets", targets_met, "--no-figures", "--out", WORK / "own.html"),
+        "mixed": lambda: report(train, "--targets", targets_mixed, "--no-figures",
+                                "--out", WORK / "own2.html"),
+        "bad": lambda: report(train, "--targets", targets_bad, expect=(2,)),
+        "missing": lambda: report(broken, expect=(2,)),
+        "not_json": lambda: report(not_json, expect=(2,)),
+        "no_dir": lambda: report(WORK / "nonexistent", expect=(2,)),
+        "plot_training.py": lambda: run([PYTHON, SOURCE / "tools" / "plot_training.py", train, "--print"]),
+        "plot_force.py": lambda: run([PYTHON, SOURCE / "tools" / "plot_force.py", estimate, "--print"]),
+        "plot_compliance.py": lambda: run([PYTHON, SOURCE / "tools" / "plot_compliance.py",
+                                           compliance, "--print"]),
+        "plot_missing": lambda: run([PYTHON, SOURCE / "tools" / "plot_force.py", train / "nonexistent"]),
+    }
+    futures = {name: parallel.submit(job) for name, job in later.items()}
+
+    print(f"  browser checks ({time.monotonic() - STARTED:.1f} s)", flush=True)
     for name, (log_dir, expected, (task, platform)) in kinds.items():
         html_path = log_dir / "report.html"
         if not check(html_path.is_file() and (log_dir / "report.json").is_file(),
@@ -273,53 +306,44 @@ def main():
               f"{name}: report.html refers to an external resource")
         check_in_browser(browser, name, html_path, [f"fig-{i}" for i in expected])
 
-    print("targets file, compare, errors, plot scripts:", flush=True)
-    targets = WORK / "targets.yaml"
-    targets.write_text("targets:\n  - {name: short run, key: sim_time_s, max: 1000000}\n"
-                       "  - {key: 'significant_error_pct.*', abs_max: 1000000}\n")
-    p = report(train, "--targets", targets, "--out", WORK / "own.html")
+    print(f"targets file, compare, errors, plot scripts ({time.monotonic() - STARTED:.1f} s):",
+          flush=True)
+    done = {name: future.result() for name, future in futures.items()}
+    p = done["met"]
     check(p.returncode == 0, f"--targets met: exit {p.returncode}\n{p.stdout}{p.stderr}")
     check([t["name"] for t in sidecar(WORK / "own.json")["runs"][0]["targets"]]
           == ["short run", "significant_error_pct.*"], "--targets: not the file's targets")
-    targets.write_text("include_defaults: true\ntargets:\n  - {name: impossible, key: sim_time_s, max: 1}\n"
-                       "  - {name: absent key, key: no.such.key, equals: 0}\n")
-    p = report(train, "--targets", targets, "--out", WORK / "own2.html")
+    check(not sidecar(WORK / "own.json")["runs"][0]["figures"], "--no-figures: figures drawn")
+    p = done["mixed"]
     statuses = {t["name"]: t["status"] for t in sidecar(WORK / "own2.json")["runs"][0]["targets"]}
     check(p.returncode == 1 and statuses.get("impossible") == "fail"
           and statuses.get("absent key") == "missing" and "run completed" in statuses,
           f"--targets with defaults: exit {p.returncode}, {statuses}")
-    targets.write_text("targets:\n  - {key: sim_time_s, below: 3}\n")
-    p = report(train, "--targets", targets, expect=(2,))
-    check("below" in p.stderr and str(targets) in p.stderr, f"bad targets file: {p.stderr!r}")
+    p = done["bad"]
+    check("below" in p.stderr and str(targets_bad) in p.stderr, f"bad targets file: {p.stderr!r}")
+    p = done["missing"]
+    check(str(broken / "summary.json") in p.stderr, f"missing summary.json: {p.stderr!r}")
+    p = done["not_json"]
+    check("summary.json" in p.stderr and "JSON" in p.stderr, f"bad summary.json: {p.stderr!r}")
+    p = done["no_dir"]
+    check("nonexistent" in p.stderr, f"missing directory: {p.stderr!r}")
+    for script, log_dir, png in (("plot_training.py", train, "training.png"),
+                                 ("plot_force.py", estimate, "force.png"),
+                                 ("plot_compliance.py", compliance, "compliance.png")):
+        p = done[script]
+        check(p.returncode == 0 and (log_dir / png).stat().st_size > 10_000,
+              f"{script}: exit {p.returncode}\n{p.stderr}")
+    p = done["plot_missing"]
+    check(p.returncode == 2, f"plot_force.py on a missing directory: exit {p.returncode}")
 
-    p = report("--compare", train, rig_like, "--out", WORK / "compare.html")
     data = sidecar(WORK / "compare.json")
     check(len(data["runs"]) == 2, "compare: not two runs")
     check_figures("compare", data, TRAINING)
     check_in_browser(browser, "compare", WORK / "compare.html",
                      [f"fig-{i}-{k}" for i in TRAINING for k in (1, 2)])
 
-    broken = WORK / "broken"
-    shutil.copytree(train, broken, ignore=shutil.ignore_patterns("report.*"))
-    (broken / "summary.json").unlink()
-    p = report(broken, expect=(2,))
-    check(str(broken / "summary.json") in p.stderr, f"missing summary.json: {p.stderr!r}")
-    (broken / "summary.json").write_text("{not json")
-    p = report(broken, expect=(2,))
-    check("summary.json" in p.stderr and "JSON" in p.stderr, f"bad summary.json: {p.stderr!r}")
-    p = report(WORK / "nonexistent", expect=(2,))
-    check("nonexistent" in p.stderr, f"missing directory: {p.stderr!r}")
-
-    for script, log_dir, png in (("plot_training.py", train, "training.png"),
-                                 ("plot_force.py", estimate, "force.png"),
-                                 ("plot_compliance.py", compliance, "compliance.png")):
-        p = run([PYTHON, SOURCE / "tools" / script, log_dir, "--print"])
-        check(p.returncode == 0 and (log_dir / png).stat().st_size > 10_000,
-              f"{script}: exit {p.returncode}\n{p.stderr}")
-    p = run([PYTHON, SOURCE / "tools" / "plot_force.py", train / "nonexistent"])
-    check(p.returncode == 2, f"plot_force.py on a missing directory: exit {p.returncode}")
-
     browser.close()
+    print(f"({time.monotonic() - STARTED:.1f} s)")
     if failures:
         sys.exit(f"{len(failures)} check(s) failed")
     print("all checks passed")
