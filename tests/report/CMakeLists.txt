@@ -5,4 +5,5 @@
 # python3-pil (tools/test.sh installs them); without them the test fails.
 add_test(NAME Report.EachKind
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_report.py $<TARGET_FILE:armd> ${PROJECT_SOURCE_DIR})
-set_tests_properties(Report.EachKind PROPERTIES TIMEOUT 300)
+# ~65-85 s of CPU: 82 s wall on the 2-core VM at load 4, 193 s at load 6-8 (other sessions).
+set_tests_properties(Report.EachKind PROPERTIES TIMEOUT 600)

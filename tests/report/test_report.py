@@ -216,7 +216,8 @@ def main():
     # The real-time run first and alone: its cycle timing is on the wall clock.
     realtime = armd_run("realtime", ["--config", "config/sim_realtime.yaml",
                                      "--set", "run.max_duration_s=3",
-                                     "--set", f"realtime.socket={WORK / 'armd.sock'}"])
+                                     "--set", f"realtime.socket={WORK / 'armd.sock'}"],
+                        expect=(0, 4))  # 4: a deadline stop, if this machine stalls > 200 ms
     virtual_runs = {
         "training": (["--config", "config/sim_train.yaml",
                       "--set", "trajectory.phases.1.duration_s=60"], (0,)),
