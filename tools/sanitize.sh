@@ -29,6 +29,9 @@
 #   CliOutputs.SaveParamsIsNeverOk..., Cli.ThesisTrajectory..., Cli.VirtualClockRuns...,
 #   ComediTraining.Converges...: a training (or two) before the task each checks;
 # - Sweep.*: tools/armd-sweep's local and Slurm runs (a Python driver of whole trainings);
+# - Report.*: tools/armd-report on a short run of each kind, MuJoCo's included, and the
+#   pages in headless Chromium (issue 21): Python and the browser, over the armd runs the
+#   normal build already checks (LogFormat.Headers is not even registered here);
 # - CliRig.WithoutTheHardwareTrain...: a wall-clock bound (refused within 1 s) for the
 #   Release binary; the instrumented armd's start-up takes 2.2 s on a loaded machine. The
 #   real libcomedi's failure path runs here in armd_comedi_reallib_tests.
@@ -42,6 +45,6 @@ exclude='FuzzReplay\.mjcf|SpscQueueUnderThreadSanitizer|AllocationCounter|Alloca
 exclude+='|armd_alloc_tests_NOT_BUILT|armd_comedi_alloc_tests_NOT_BUILT|armd_mujoco_tests_NOT_BUILT'
 exclude+='|^RigWorkflow\.|^SimCollision\.|^CollisionRecover\.NothingReArms|^CliForce\.(Stationary|Dynamic)Estimate'
 exclude+='|^CliCompliance\.|^GatedTraining\.|^CliOutputs\.SaveParamsIsNeverOk|^Cli\.ThesisTrajectory|^Cli\.VirtualClockRuns'
-exclude+='|^ComediTraining\.Converges|^Sweep\.|^CliRig\.WithoutTheHardwareTrain'
+exclude+='|^ComediTraining\.Converges|^Sweep\.|^Report\.|^CliRig\.WithoutTheHardwareTrain'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-san --output-on-failure -j "$(nproc)" -E "$exclude" "$@"
