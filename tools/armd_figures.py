@@ -480,20 +480,43 @@ def timing_blocks(summary):
             if isinstance(block, dict) and any(block.get(p) is not None for p in TIMING_PERCENTILES)}
 
 
+def timing_histogram(block):
+    """(edges_us, counts) of a summary timing block's log-binned histogram, or None. The
+    first bin starts at 0 and the overflow bin has no upper edge; for a log axis they are
+    drawn from half the first upper edge and to 1.19 times the last lower edge."""
+    hist = block.get("histogram") if isinstance(block, dict) else None
+    if not hist or not hist.get("count"):
+        return None
+    lower = [float(v) for v in hist["lower_us"]]
+    upper = [float(v) if v is not None else np.nan for v in hist["upper_us"]]
+    edges = [lower[0] if lower[0] > 0 else upper[0] / 2] + upper
+    if not np.isfinite(edges[-1]):
+        edges[-1] = lower[-1] * 2 ** 0.25
+    return np.asarray(edges), np.asarray(hist["count"], dtype=float)
+
+
 def timing_figure(run):
-    """Cycle timing: summary.json's histogram percentiles (p50, p99, p99.9, max) of compute
-    time and wake-up latency, log scale, with the deadline tolerance; where fault_ring.csv
-    exists, the histograms of its last 2 s of cycles."""
+    """Cycle timing: summary.json's percentiles (p50, p99, p99.9, max) of compute time and
+    wake-up latency against the deadline tolerance, the histogram of every cycle of the run
+    (summary.json, log bins), and where fault_ring.csv exists the histograms of its last
+    2 s of cycles."""
     blocks = timing_blocks(run.summary)
     if not blocks:
         raise RunDataError("summary.json: no timing percentiles")
     timing = run.summary.get("timing") or {}
+    histograms = {name: h for name, h in ((n, timing_histogram(b)) for n, b in blocks.items()) if h}
     ring = run.fault_ring
     ring_columns = [c for c in ("wakeup_latency_us", "compute_us")
                     if ring is not None and c in ring.columns and ring[c].notna().sum() > 1]
-    fig, axes = plt.subplots(1, 1 + len(ring_columns), figsize=(14, 4.6), layout="constrained",
+    panels = 1 + len(histograms) + len(ring_columns)
+    ncols = min(panels, 3)
+    nrows = -(-panels // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(14, 4.6 * nrows), layout="constrained",
                              squeeze=False)
-    ax = axes[0][0]
+    axes = list(axes.flat)
+    for ax in axes[panels:]:
+        ax.remove()
+    ax = axes[0]
     width = 0.8 / len(blocks)
     x = np.arange(len(TIMING_PERCENTILES))
     for i, (name, block) in enumerate(blocks.items()):
@@ -506,12 +529,25 @@ def timing_figure(run):
     ax.set_xticks(x, TIMING_PERCENTILES)
     ax.set_yscale("log")
     misses = timing.get("deadline_misses")
-    ax.set(title="Cycle timing percentiles (summary.json)"
-           + ("" if misses is None else f": {misses} deadline misses, "
-              f"{timing.get('overruns', '?')} overruns"), ylabel="[us]")
+    ax.set_title("Percentiles (summary.json)"
+                 + ("" if misses is None else f"\n{misses} deadline misses, "
+                    f"{timing.get('overruns', '?')} overruns"), fontsize="medium")
+    ax.set_ylabel("[us]")
     ax.legend(fontsize="small", loc="upper left")
     ax.grid(alpha=0.3, axis="y")
-    for ax, column in zip(axes[0][1:], ring_columns):
+    for ax, (name, (edges, counts)) in zip(axes[1:], histograms.items()):
+        shown = np.where(counts > 0, counts, np.nan)  # an empty bin is a gap on the log axis
+        ax.plot(edges, np.append(shown, shown[-1]), drawstyle="steps-post", color="C0", lw=1.4,
+                label=f"{int(counts.sum())} cycles")
+        if tolerance is not None and name == "wakeup_latency_us":
+            ax.axvline(tolerance, color="C3", ls="--", lw=1.2, label=f"deadline tolerance {tolerance:g} us")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_title(f"{name}: histogram of every cycle\n(summary.json)", fontsize="medium")
+        ax.set(xlabel=name.replace("_us", " [us]"), ylabel="cycles per bin (19 % wide)")
+        ax.legend(fontsize="small", loc="upper right")
+        ax.grid(alpha=0.3)
+    for ax, column in zip(axes[1 + len(histograms):], ring_columns):
         values = ring[column].dropna().to_numpy(dtype=float)
         ax.hist(values, bins=60, color="C0")
         ax.set_yscale("log")

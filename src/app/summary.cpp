@@ -213,11 +213,15 @@ Json complianceJson(const RunSummaryInputs& in) {
 }
 
 Json histogramJson(const TimingHistogram& h) {
+  const TimingHistogram::LogBins bins = h.logBins();
+  Json upper = Json::array();  // the overflow bin's edge, +inf, as null
+  for (double u : bins.upper_us) upper.push_back(std::isfinite(u) ? Json(u) : Json(nullptr));
   return {{"p50", h.percentile(50)},
           {"p99", h.percentile(99)},
           {"p99.9", h.percentile(99.9)},
           {"max", h.max()},
-          {"samples", h.count()}};
+          {"samples", h.count()},
+          {"histogram", {{"lower_us", bins.lower_us}, {"upper_us", upper}, {"count", bins.count}}}};
 }
 
 Json excitationJson(const PlanReport& plan) {

@@ -39,4 +39,30 @@ std::uint64_t TimingHistogram::countAbove(double us) const {
   return n;
 }
 
+TimingHistogram::LogBins TimingHistogram::logBins() const {
+  // Bin 0 = [0, 8 w); bin k >= 1 = [8 w 2^((k-1)/n), 8 w 2^(k/n)); fine bin i goes by its
+  // lower edge i w.
+  const auto binOf = [](std::size_t i) {
+    if (i < 8) return std::size_t{0};
+    return 1 + static_cast<std::size_t>(std::floor(kLogBinsPerOctave * std::log2(static_cast<double>(i) / 8.0)));
+  };
+  const auto lowerEdge = [this](std::size_t k) {
+    return k == 0 ? 0.0 : 8.0 * bin_us_ * std::exp2(static_cast<double>(k - 1) / kLogBinsPerOctave);
+  };
+  std::vector<std::uint64_t> coarse(binOf(bins_.size() - 1) + 2, 0);  // + the overflow bin
+  for (std::size_t i = 0; i < bins_.size(); ++i) coarse[binOf(i)] += bins_[i];
+  coarse.back() += overflow_;
+  LogBins out;
+  std::size_t first = 0, last = coarse.size();
+  while (first < coarse.size() && coarse[first] == 0) ++first;
+  while (last > first && coarse[last - 1] == 0) --last;
+  for (std::size_t k = first; k < last; ++k) {
+    out.lower_us.push_back(k + 1 == coarse.size() ? bin_us_ * static_cast<double>(bins_.size()) : lowerEdge(k));
+    out.upper_us.push_back(k + 1 >= coarse.size() - 1 ? (k + 1 == coarse.size() ? INFINITY : bin_us_ * static_cast<double>(bins_.size()))
+                                                      : lowerEdge(k + 1));
+    out.count.push_back(coarse[k]);
+  }
+  return out;
+}
+
 }  // namespace armd

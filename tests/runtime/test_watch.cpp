@@ -10,6 +10,7 @@
 #include "../../src/app/watch.hpp"
 #include "armd/runtime/config.hpp"
 #include "armd/runtime/latency_bins.hpp"
+#include "armd/runtime/timing_histogram.hpp"
 
 namespace armd {
 namespace {
@@ -103,6 +104,36 @@ TEST(WatchScreen, ShowsPhaseTrackingErrorParametersForcesAndDeadlines) {
   EXPECT_EQ(screen.substr(sensor, screen.find('\n', sensor) - sensor).find('.'), std::string::npos);
   EXPECT_NE(renderWatchScreen("{\"t_s\":null}", "/s").find("not running yet"), std::string::npos);
   EXPECT_NE(renderWatchScreen("{garbage", "/s").find("unreadable"), std::string::npos);
+}
+
+
+// The summary's timing histograms (issue 21, for the report): every count lands in one
+// log bin, the bins tile [0, inf) without gaps, and none is narrower than the fine bins.
+TEST(TimingHistogram, LogBinsKeepEveryCountAndTileTheRange) {
+  TimingHistogram h(0.5, 1000.0);
+  for (int i = 0; i < 1000; ++i) h.add(3.0 + 0.01 * i);  // 3 .. 13 us
+  h.add(250.0);
+  h.add(5000.0);  // overflow
+  const TimingHistogram::LogBins bins = h.logBins();
+  ASSERT_FALSE(bins.count.empty());
+  std::uint64_t total = 0;
+  for (std::size_t k = 0; k < bins.count.size(); ++k) {
+    total += bins.count[k];
+    EXPECT_LT(bins.lower_us[k], bins.upper_us[k]);
+    if (k > 0) EXPECT_DOUBLE_EQ(bins.lower_us[k], bins.upper_us[k - 1]);
+    if (std::isfinite(bins.upper_us[k])) EXPECT_GE(bins.upper_us[k] - bins.lower_us[k], 0.5 - 1e-12);
+  }
+  EXPECT_EQ(total, h.count());
+  EXPECT_DOUBLE_EQ(bins.lower_us.front(), 0.0);  // 3 us lies in the first bin, [0, 4)
+  EXPECT_TRUE(std::isinf(bins.upper_us.back()));
+  EXPECT_EQ(bins.count.back(), 1u);               // the overflow
+  EXPECT_EQ(bins.count.front(), 100u);            // 3.00 .. 3.99 us
+  // The 250 us sample: in the bin that holds 250.
+  bool found = false;
+  for (std::size_t k = 0; k < bins.count.size(); ++k)
+    if (bins.lower_us[k] <= 250.0 && 250.0 < bins.upper_us[k]) found = bins.count[k] == 1;
+  EXPECT_TRUE(found);
+  EXPECT_TRUE(TimingHistogram().logBins().count.empty());
 }
 
 }  // namespace

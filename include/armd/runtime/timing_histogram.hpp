@@ -16,6 +16,17 @@ class TimingHistogram {
   std::uint64_t count() const { return count_; }
   std::uint64_t countAbove(double us) const;
 
+  // The counts re-binned for the summary's histogram (read outside the cycle): one bin
+  // [0, 8 w), then kLogBinsPerOctave per factor of two (19 % wide), w the bin width; always
+  // at least one fine bin wide, so none is empty for lack of resolution. Trimmed to the
+  // first and last non-empty bin; the overflow lies in a last bin without upper edge.
+  static constexpr int kLogBinsPerOctave = 4;
+  struct LogBins {
+    std::vector<double> lower_us, upper_us;  // the last upper edge is +inf for the overflow
+    std::vector<std::uint64_t> count;
+  };
+  LogBins logBins() const;
+
  private:
   double bin_us_;
   std::vector<std::uint64_t> bins_;
