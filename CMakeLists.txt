@@ -82,6 +82,11 @@ add_library(armd_scoring STATIC
 )
 target_link_libraries(armd_scoring PUBLIC armd_runtime)
 
+# Offline identification (armd identify, issue 21): filtering, differentiation, weighted
+# least squares on the controller's regressor and RBF basis; dynamic Eigen, never in the cycle.
+add_library(armd_identify STATIC src/identify/identification.cpp)
+target_link_libraries(armd_identify PUBLIC armd_core)
+
 # --- drivers: HAL backends. ---------------------------------------------------
 add_library(armd_sim STATIC drivers/sim/plant.cpp drivers/sim/sensor_path.cpp drivers/sim/sim_backend.cpp drivers/sim/sim_config.cpp drivers/sim/external_force.cpp)
 target_include_directories(armd_sim PUBLIC drivers)
@@ -109,6 +114,7 @@ add_library(armd_app STATIC
   src/app/app.cpp
   src/app/backends.cpp
   src/app/cli.cpp
+  src/app/identify.cpp
   src/app/log_drain.cpp
   src/app/operator_commands.cpp
   src/app/rig_commands.cpp
@@ -118,7 +124,7 @@ add_library(armd_app STATIC
   src/app/watch.cpp
 )
 target_include_directories(armd_app PUBLIC include drivers)
-target_link_libraries(armd_app PUBLIC armd_runtime armd_scoring armd_sim PRIVATE nlohmann_json::nlohmann_json CLI11::CLI11)
+target_link_libraries(armd_app PUBLIC armd_runtime armd_scoring armd_sim armd_identify PRIVATE nlohmann_json::nlohmann_json CLI11::CLI11)
 if(TARGET armd_comedi_real)
   target_link_libraries(armd_app PUBLIC armd_comedi_real)
   target_compile_definitions(armd_app PRIVATE ARMD_HAVE_COMEDI)

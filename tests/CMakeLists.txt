@@ -19,6 +19,11 @@ target_link_libraries(armd_core_tests PRIVATE armd_core GTest::gtest GTest::gtes
 target_compile_definitions(armd_core_tests PRIVATE ARMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(armd_core_tests DISCOVERY_TIMEOUT 60)
 
+# Offline identification (armd identify): links armd_identify (core + dynamic Eigen) + GTest.
+add_executable(armd_identify_tests identify/test_identification.cpp)
+target_link_libraries(armd_identify_tests PRIVATE armd_identify GTest::gtest GTest::gtest_main)
+gtest_discover_tests(armd_identify_tests DISCOVERY_TIMEOUT 60)
+
 add_executable(armd_runtime_tests
   runtime/test_config.cpp
   runtime/test_config_composition.cpp

@@ -24,6 +24,7 @@ enum class CliCommand {
   kCtl,   // armd ctl [--socket PATH] COMMAND
   kZero,  // armd zero --config FILE: every output to 0 V, then exit
   kProbe, // armd probe --config FILE: counters and up/down lines read while turned by hand
+  kIdentify,  // armd identify RUN_DIR: offline weighted least squares on a logged run
   kHelp,
   kVersion,
 };
@@ -44,6 +45,12 @@ struct CliOptions {
   double probe_seconds = 30.0;
   double probe_sweep_deg = 90.0;
   int ctl_timeout_ms = 5000;           // --timeout: no reply within it is an error (exit 3)
+  // kIdentify (docs/identify.md)
+  std::string identify_run_dir;
+  double identify_cutoff_hz = 10.0;    // zero-phase low-pass of q, W and tau
+  double identify_fit_rate_hz = 25.0;  // decimated to about this rate
+  double identify_exclude_below_rad_s = 0.0;  // a joint's rows leave out |dq| below this
+  std::string identify_torque = "cmd"; // cmd (tau_cmd) or measured (tau_measured)
 };
 
 // Parses argv; returns false with a message for a usage error.
@@ -60,6 +67,10 @@ int runControlClient(const CliOptions& options);
 // armd zero / armd probe on the configured backend (docs/rig.md); the exit code.
 int runZero(const CliOptions& options);
 int runProbe(const CliOptions& options);
+
+// armd identify RUN_DIR: prints the identified parameters, writes RUN_DIR/identified.json;
+// 0, 2 (a missing or corrupt input), 5 (identified.json not written) or 1.
+int runIdentify(const CliOptions& options);
 
 // The whole program behind main(): parse, dispatch, exit code.
 int armdMain(int argc, char** argv);

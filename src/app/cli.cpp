@@ -16,6 +16,7 @@ struct Parser {
   CLI::App* ctl = nullptr;
   CLI::App* zero = nullptr;
   CLI::App* probe = nullptr;
+  CLI::App* identify = nullptr;
   bool version = false;
 
   explicit Parser(CliOptions* o) {
@@ -77,6 +78,24 @@ struct Parser {
     probe->add_option("--sweep-deg", o->probe_sweep_deg, "how far you turn each joint")
         ->capture_default_str()
         ->check(CLI::Range(10.0, 360.0));
+    identify = app.add_subcommand("identify",
+                                  "fit a1..a9 and the friction to a logged run by weighted least squares (Gautier "
+                                  "and Khalil); print them beside the adaptive estimate and the truth, write "
+                                  "RUN_DIR/identified.json (docs/identify.md)");
+    identify->add_option("run_dir", o->identify_run_dir, "the run's log directory")->type_name("RUN_DIR")->required();
+    identify->add_option("--cutoff-hz", o->identify_cutoff_hz, "zero-phase low-pass of positions, W and torque")
+        ->capture_default_str()
+        ->check(CLI::Range(0.1, 1000.0));
+    identify->add_option("--fit-rate-hz", o->identify_fit_rate_hz, "decimate to about this rate")
+        ->capture_default_str()
+        ->check(CLI::Range(0.1, 100000.0));
+    identify->add_option("--exclude-below-rad-s", o->identify_exclude_below_rad_s,
+                         "leave out each joint's samples with |dq| below this (a position ripple inside the cut-off)")
+        ->capture_default_str()
+        ->check(CLI::Range(0.0, 10.0));
+    identify->add_option("--torque", o->identify_torque, "the torque fitted: cmd (tau_cmd) or measured (tau_measured)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"cmd", "measured"}));
     app.require_subcommand(0, 1);
     app.footer(
         "exit codes: 0 completed, 1 internal error, 2 usage/config error, 3 hardware error,\n"
@@ -122,6 +141,10 @@ bool parseCommandLine(int argc, char** argv, CliOptions* o, std::string* error) 
     o->command = CliCommand::kProbe;
     return true;
   }
+  if (p.identify->parsed()) {
+    o->command = CliCommand::kIdentify;
+    return true;
+  }
   if (o->config_paths.empty()) {
     *error = "no configuration given: use --config FILE";
     return false;
@@ -157,6 +180,7 @@ int armdMain(int argc, char** argv) {
     case CliCommand::kCtl: return runControlClient(options);
     case CliCommand::kZero: return runZero(options);
     case CliCommand::kProbe: return runProbe(options);
+    case CliCommand::kIdentify: return runIdentify(options);
     case CliCommand::kRun: break;
   }
   return runArmd(options);

@@ -47,7 +47,10 @@ class RbfNetwork {
   double minVelocity() const { return lattice_.k_min / lattice_.h; }
   double maxVelocity() const { return lattice_.k_max / lattice_.h; }
 
- private:
+  // The hat weights g(h v - k) (2-28) of the (at most two) nodes active at v, saturated
+  // to the lattice edge as evaluate() and adapt() do; node is the index from k_min.
+  // Public for offline identification (armd identify), which builds its observation
+  // matrix from this very basis.
   struct Activation {
     int node[2];
     double weight[2];
@@ -55,6 +58,7 @@ class RbfNetwork {
   };
   Activation activation(double velocity_rad_s) const noexcept;
 
+ private:
   RbfLattice lattice_;
   std::array<double, kMaxRbfNodes> coefficients_{};
   // Previous cycle's nonzero derivatives (at most two nodes), for the trapezoidal rule.

@@ -1,0 +1,116 @@
+// Offline identification of the arm's base parameters and friction from a logged run by
+// weighted least squares: Gautier and Khalil's inverse-dynamics method (docs/identify.md).
+//
+//   positions q --zero-phase low-pass--> q_f --central differences--> dq, ddq
+//   observation W(q_f, dq, ddq) = [ Y (A-17) | hats of joint 1 (2-28) | hats of joint 2 |
+//                                   hinge B+ B- of joint 1 | of joint 2 ]
+//   W's columns and the torque through the same zero-phase low-pass (parallel filtering),
+//   then decimated; tau = W x + rho solved by least squares, each joint's rows weighted
+//   by 1 / sigma_j, sigma_j from an unweighted first pass; cov(x) = sigma^2 (W^T W)^-1.
+//
+// Symbols (SI): q [rad], dq [rad/s], ddq [rad/s^2], tau [N m], x = [a1..a9 | c_1,k | c_2,k |
+// B1+ B1- B2+ B2-] (a as; c, B [N m]), sigma_j [N m], rate [Hz].
+//
+// Offline and allocation-tolerant (dynamic Eigen, std::vector): never used in the cycle.
+// Links armd_core only; the regressor, the RBF basis and the hinge terms are the
+// controller's own code (arm_model.hpp, rbf_network.hpp, hinge_friction.hpp).
+#pragma once
+
+#include <Eigen/Dense>
+#include <string>
+#include <vector>
+
+#include "armd/core/hinge_friction.hpp"
+#include "armd/core/rbf_network.hpp"
+#include "armd/core/sos_filter.hpp"
+#include "armd/core/types.hpp"
+
+namespace armd::identify {
+
+// The parametrisation, mirroring the controller's: its lattices and hinge settings.
+struct ModelLayout {
+  RbfLattice rbf[kJoints];
+  HingeSettings hinge;  // hinge.enabled adds B+ and B- per joint
+
+  int rbfColumn(int joint, int node) const;   // column of joint's node (index from k_min)
+  int hingeColumn(int joint, int term) const; // term 0 = B+, 1 = B-; -1 without hinge
+  int columns() const;
+  std::string columnName(int column) const;   // "a1", "rbf1_k-3", "hinge2_pos", ...
+};
+
+// Zero-phase low-pass (filtfilt): `sos` run forward, then backward, over the signal
+// extended at each end by its odd reflection of `pad` samples (the start-up transient
+// falls there). Returns x unchanged if it has fewer than 2 samples.
+std::vector<double> zeroPhaseFilter(const SosCoefficients& sos, const std::vector<double>& x, int pad);
+
+// dx/dt by central differences, (x[i+1] - x[i-1]) / (2 dt); one-sided at the ends.
+std::vector<double> centralDifference(const std::vector<double>& x, double dt_s);
+
+// One column of W over all samples: its joint-1 and joint-2 rows, from the filtered state.
+void observationColumn(const ModelLayout& layout, int column, const std::vector<double> q[kJoints],
+                       const std::vector<double> dq[kJoints], const std::vector<double> ddq[kJoints],
+                       std::vector<double> rows[kJoints]);
+
+// Weighted least squares (Gautier and Khalil).
+struct WlsResult {
+  Eigen::VectorXd x;               // identified parameters (0 where not identifiable)
+  Eigen::VectorXd std_dev;         // sigma_x, NaN where not identifiable
+  Eigen::VectorXd rel_std_pct;     // 100 sigma_x / |x|
+  std::vector<bool> identifiable;  // false: column zero (not excited) or dependent on the others
+  Vec2 sigma_nm = Vec2::Zero();    // sigma_j of the unweighted pass, the rows' weights 1/sigma_j
+  double sigma_weighted = 0.0;     // sigma of the weighted residual (about 1)
+  int rank = 0;                    // columns solved for
+  double condition = 0.0;          // condition number of the weighted, column-scaled W
+  Vec2 residual_rms_nm = Vec2::Zero();  // per joint, of the weighted solution
+};
+
+// Solves tau = W x. `row_joint[r]` says which joint row r is (0 or 1). Columns whose norm
+// is below 1e-12 of the largest, or that column-pivoted QR finds dependent (relative
+// threshold 1e-10), are left out and marked not identifiable. False with a message for
+// mismatched sizes, fewer rows per joint than columns, or a non-finite entry.
+bool weightedLeastSquares(const Eigen::MatrixXd& w, const Eigen::VectorXd& tau, const std::vector<int>& row_joint,
+                          WlsResult* result, std::string* error);
+
+// The whole method on one log: the signals at `rate_hz`, per sample whether it is used
+// for the fit (training) or for validation.
+struct LogSignals {
+  double rate_hz = 0.0;
+  std::vector<double> q[kJoints];    // measured positions [rad]
+  std::vector<double> tau[kJoints];  // torque [N m]
+  std::vector<bool> train;           // fit on these samples
+  std::vector<bool> validate;        // report the prediction error on these
+};
+
+struct IdentifySettings {
+  double cutoff_hz = 10.0;       // the zero-phase low-pass of q, of W's columns and of tau
+  double fit_rate_hz = 25.0;     // decimated to about this rate (Gautier: 2.5 x the cut-off)
+  // Joint j's rows leave out the samples with |dq_j| below this [rad/s]: where a harmonic
+  // drive's position ripple (n cycles per output turn) falls inside the cut-off, below
+  // 2 pi cutoff_hz / n, it is a disturbance the feedback answers, correlated with q'' and
+  // biasing a1, a3 (docs/identify.md). 0 = use every sample.
+  Vec2 exclude_below_rad_s = Vec2::Zero();
+};
+
+struct Identification {
+  WlsResult wls;
+  int decimation = 1;            // every decimation-th sample is kept
+  int train_rows[kJoints] = {0, 0};  // decimated training samples of each joint (its rows)
+  int validate_rows = 0;             // decimated validation samples (each gives two rows)
+  Eigen::MatrixXd w_train;       // W on the decimated training samples (train_rows[0] joint-1 rows, then joint 2's)
+  Eigen::VectorXd tau_train;     // the filtered torque there
+  Eigen::MatrixXd w_validate;    // W on the decimated validation samples (joint 1 rows, then joint 2)
+  Eigen::VectorXd tau_validate;  // the filtered torque there
+  Vec2 velocity_min = Vec2::Zero(), velocity_max = Vec2::Zero();  // dq over the training samples
+};
+
+// Torque RMS (of W x - tau) per joint over rows stacked as [joint1_rows of joint 1; joint 2].
+Vec2 torqueRmsError(const Eigen::MatrixXd& w, const Eigen::VectorXd& tau, const Eigen::VectorXd& x,
+                    Eigen::Index joint1_rows);
+Vec2 torqueRms(const Eigen::VectorXd& tau, Eigen::Index joint1_rows);
+
+// Filter, differentiate, build W, parallel-filter, decimate, solve. False with a message
+// (sizes that differ, a cut-off not below the Nyquist rate, too few training samples).
+bool identify(const ModelLayout& layout, const LogSignals& log, const IdentifySettings& settings,
+              Identification* out, std::string* error);
+
+}  // namespace armd::identify

@@ -1,0 +1,424 @@
+// armd identify RUN_DIR (issue 21, docs/identify.md): the base parameters and the friction
+// of a logged run by weighted least squares (src/identify), printed beside the adaptive
+// estimate and the truth, and written to RUN_DIR/identified.json.
+//
+// Inputs: RUN_DIR/effective_config.yaml (phases, lattices, hinge settings, the simulated
+// plant's truth), control.csv (t_s, phase, adapting, q1_rad, q2_rad, the torque columns),
+// params.csv (the adaptive estimate, its last row). Exit codes: 0 done, 2 a missing or
+// corrupt input or too little data (nothing written), 5 identified.json could not be
+// written (the table was printed), 1 internal error.
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "armd/app.hpp"
+#include "armd/identify/identification.hpp"
+#include "armd/runtime/config.hpp"
+#include "armd/scoring/training_scoring.hpp"
+#include "backends.hpp"
+
+namespace armd {
+
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+struct InputError {
+  std::string message;
+};
+
+std::vector<std::string> splitCsv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string::size_type start = 0;
+  while (true) {
+    const auto comma = line.find(',', start);
+    out.push_back(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  if (!out.empty() && !out.back().empty() && out.back().back() == '\r') out.back().pop_back();
+  return out;
+}
+
+double parseNumber(const std::string& text, const std::string& file, std::size_t line, const std::string& column) {
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE || !std::isfinite(v)) {
+    throw InputError{file + ": line " + std::to_string(line) + ", column " + column + ": '" + text +
+                     "' is not a finite number"};
+  }
+  return v;
+}
+
+// Selected columns of a CSV file with a header row; every row must have the header's width.
+class CsvColumns {
+ public:
+  CsvColumns(const std::string& path, const std::vector<std::string>& wanted) : path_(path) {
+    std::ifstream in(path);
+    if (!in) throw InputError{path + ": cannot be opened (" + std::strerror(errno) + ")"};
+    std::string line;
+    if (!std::getline(in, line)) throw InputError{path + ": empty, no header row"};
+    const std::vector<std::string> header = splitCsv(line);
+    std::vector<int> index;
+    for (const std::string& w : wanted) {
+      int found = -1;
+      for (std::size_t c = 0; c < header.size(); ++c)
+        if (header[c] == w) found = static_cast<int>(c);
+      if (found < 0) throw InputError{path + ": no column " + w + " in the header"};
+      index.push_back(found);
+    }
+    values_.resize(wanted.size());
+    std::size_t line_no = 1;
+    while (std::getline(in, line)) {
+      ++line_no;
+      if (line.empty()) continue;
+      const std::vector<std::string> cells = splitCsv(line);
+      if (cells.size() != header.size()) {
+        throw InputError{path + ": line " + std::to_string(line_no) + " has " + std::to_string(cells.size()) +
+                         " fields, the header " + std::to_string(header.size())};
+      }
+      for (std::size_t k = 0; k < wanted.size(); ++k)
+        values_[k].push_back(parseNumber(cells[static_cast<std::size_t>(index[k])], path, line_no, wanted[k]));
+    }
+    if (values_.empty() || values_[0].empty()) throw InputError{path + ": no data rows"};
+  }
+  const std::vector<double>& operator[](std::size_t k) const { return values_[k]; }
+  std::size_t rows() const { return values_[0].size(); }
+
+ private:
+  std::string path_;
+  std::vector<std::vector<double>> values_;
+};
+
+double pct(double value, double truth) { return 100.0 * (value - truth) / std::abs(truth); }
+
+Json number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+
+std::string fmt(const char* f, double v) {
+  if (!std::isfinite(v)) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+// A controller holding a parameter vector's friction part, so that the scoring and the
+// evaluation are the controller's own (RbfNetwork::evaluate, HingeFriction::evaluate).
+AdaptiveController frictionModel(const ControllerSettings& settings, const identify::ModelLayout& layout,
+                                 const Eigen::VectorXd& x) {
+  AdaptiveController c;
+  c.configure(settings);
+  for (int j = 0; j < kJoints; ++j) {
+    for (int n = 0; n < layout.rbf[j].nodeCount(); ++n) c.rbf(j).setCoefficient(n, x[layout.rbfColumn(j, n)]);
+    if (layout.hinge.enabled) c.hinge(j).set(x[layout.hingeColumn(j, 0)], x[layout.hingeColumn(j, 1)]);
+  }
+  return c;
+}
+
+bool writeFileAtomic(const std::string& path, const std::string& text, std::string* error) {
+  const std::string tmp = path + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW, 0644);
+  if (fd < 0) {
+    *error = tmp + ": " + std::strerror(errno);
+    return false;
+  }
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t w = ::write(fd, text.data() + done, text.size() - done);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) {
+      *error = tmp + ": " + std::strerror(errno);
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      return false;
+    }
+    done += static_cast<std::size_t>(w);
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0 || ::rename(tmp.c_str(), path.c_str()) != 0) {
+    *error = path + ": " + std::strerror(errno);
+    ::unlink(tmp.c_str());
+    return false;
+  }
+  return true;
+}
+
+int identifyRun(const CliOptions& o) {
+  const std::string dir = o.identify_run_dir;
+  const bool measured = o.identify_torque == "measured";
+  if (!measured && o.identify_torque != "cmd") throw InputError{"--torque: '" + o.identify_torque + "' is not cmd or measured"};
+
+  // The run's own configuration: phases, lattices, hinge terms, the plant's truth. The
+  // learned-parameter file it started from is not needed (and may have moved).
+  LoadedConfig loaded;
+  const std::string config_path = dir + "/effective_config.yaml";
+  if (::access(config_path.c_str(), R_OK) != 0) throw InputError{config_path + ": " + std::strerror(errno)};
+  try {
+    loadConfig({config_path}, {"params.load=\"\"", "params.save=\"\""}, &loaded);
+  } catch (const ConfigError& e) {
+    throw InputError{e.what()};
+  }
+  const Config& cfg = loaded.config;
+  std::unique_ptr<Backend> backend;
+  try {
+    backend = readBackend(&loaded);
+  } catch (const ConfigError& e) {
+    throw InputError{e.what()};
+  }
+  const PlantTruth* truth = backend->truth();
+
+  identify::ModelLayout layout;
+  for (int j = 0; j < kJoints; ++j) layout.rbf[j] = cfg.controller.rbf[j];
+  layout.hinge = cfg.controller.hinge;
+  const int cols = layout.columns();
+
+  // control.csv: the logged cycles.
+  const std::string tau1 = measured ? "tau_measured1_nm" : "tau_cmd1_nm";
+  const std::string tau2 = measured ? "tau_measured2_nm" : "tau_cmd2_nm";
+  const std::string control_path = dir + "/control.csv";
+  const CsvColumns control(control_path, {"t_s", "phase", "adapting", "q1_rad", "q2_rad", tau1, tau2});
+  const std::size_t n = control.rows();
+  if (n < 3) throw InputError{control_path + ": " + std::to_string(n) + " rows: too few"};
+  const std::vector<double>& t = control[0];
+  const double dt_s = (t[n - 1] - t[0]) / static_cast<double>(n - 1);
+  if (!(dt_s > 0.0)) throw InputError{control_path + ": column t_s does not increase"};
+  for (std::size_t i = 1; i < n; ++i) {  // a uniform grid: no dropped rows
+    const double step = t[i] - t[i - 1];
+    if (std::abs(step - dt_s) > 0.25 * dt_s) {
+      throw InputError{control_path + ": line " + std::to_string(i + 2) + ", column t_s: a step of " +
+                       std::to_string(step) + " s against the mean " + std::to_string(dt_s) +
+                       " s (rows dropped or out of order)"};
+    }
+  }
+  identify::LogSignals log;
+  log.rate_hz = 1.0 / dt_s;
+  log.q[0] = control[3];
+  log.q[1] = control[4];
+  log.tau[0] = control[5];
+  log.tau[1] = control[6];
+  log.train.assign(n, false);
+  log.validate.assign(n, false);
+  std::map<int, std::size_t> train_phase_rows, validate_phase_rows;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double pv = control[1][i];
+    const int phase = static_cast<int>(pv);
+    if (pv != phase) throw InputError{control_path + ": line " + std::to_string(i + 2) + ", column phase: not an integer"};
+    if (phase < 0 || phase >= cfg.plan.count) continue;  // finished, or an operator override
+    const PhaseSpec& spec = cfg.plan.phases[phase];
+    // Training: the phases that adapt (PhaseSpec::adapts), while adaptation was on (not
+    // gated by a detected contact). Validation: validate: true.
+    if (spec.adapts() && control[2][i] != 0.0) {
+      log.train[i] = true;
+      ++train_phase_rows[phase];
+    }
+    if (spec.validate) {
+      log.validate[i] = true;
+      ++validate_phase_rows[phase];
+    }
+  }
+  if (train_phase_rows.empty()) {
+    throw InputError{control_path + ": no row of a training phase (an adapting phase of " + config_path + ")"};
+  }
+
+  // params.csv: the adaptive estimate at the end (its last row), in the same layout.
+  const std::string params_path = dir + "/params.csv";
+  std::vector<std::string> names;
+  for (int c = 0; c < cols; ++c) {
+    const std::string name = layout.columnName(c);
+    names.push_back(c < kParams ? name : name + "_nm");
+  }
+  const CsvColumns params(params_path, names);
+  Eigen::VectorXd x_adaptive(cols);
+  for (int c = 0; c < cols; ++c) x_adaptive[c] = params[static_cast<std::size_t>(c)][params.rows() - 1];
+
+  identify::IdentifySettings settings;
+  settings.cutoff_hz = o.identify_cutoff_hz;
+  settings.fit_rate_hz = o.identify_fit_rate_hz;
+  settings.exclude_below_rad_s = Vec2::Constant(o.identify_exclude_below_rad_s);
+  identify::Identification id;
+  std::string error;
+  if (!identify::identify(layout, log, settings, &id, &error)) throw InputError{control_path + ": " + error};
+  const identify::WlsResult& r = id.wls;
+
+  // The truth in the controller's units (training_scoring.hpp, as summary.json's
+  // a_true_controller_units): a_true divided by the Km ratio of its row.
+  Vec2 ratio(1.0, 1.0);
+  Vec9 a_truth = Vec9::Constant(std::numeric_limits<double>::quiet_NaN());
+  if (truth) {
+    ratio = Vec2(truth->torque_constant_ratio[0], truth->torque_constant_ratio[1]);
+    a_truth = parametersInControllerUnits(truth->a_true, ratio);
+  }
+
+  // --- the table --------------------------------------------------------------------
+  std::printf("armd identify %s: %zu rows at %.1f Hz, %s torque; fit on", dir.c_str(), n, log.rate_hz,
+              measured ? "measured" : "command");
+  for (const auto& [p, rows] : train_phase_rows) std::printf(" %s (%zu rows)", cfg.phase_names[p].c_str(), rows);
+  std::printf("\n  zero-phase low-pass %.1f Hz, decimated by %d to %.1f Hz: %d + %d rows (joint 1 + 2; |dq| >= %g / %g "
+              "rad/s), %d columns, %d identifiable, condition %.3g\n",
+              settings.cutoff_hz, id.decimation, log.rate_hz / id.decimation, id.train_rows[0], id.train_rows[1],
+              settings.exclude_below_rad_s[0], settings.exclude_below_rad_s[1], cols, r.rank, r.condition);
+  std::printf("  weights 1/sigma_j: sigma = %.4g / %.4g N m (joint 1 / 2)\n", r.sigma_nm[0], r.sigma_nm[1]);
+  if (truth) {
+    std::printf("  truth: the plant's a_true in the controller's units (Km ratio %.4f / %.4f)\n", ratio[0], ratio[1]);
+  } else {
+    std::printf("  truth: not known (hal.backend %s)\n", cfg.backend.c_str());
+  }
+  std::printf("\n  %-5s %12s %11s %12s %12s %10s %10s\n", "param", "identified", "rel.std %", "adaptive", "truth",
+              "err id %", "err ad %");
+  for (int k = 0; k < kParams; ++k) {
+    std::printf("  %-5s %12s %11s %12s %12s %10s %10s\n", layout.columnName(k).c_str(),
+                r.identifiable[k] ? fmt("%.5f", r.x[k]).c_str() : "n/a", fmt("%.3f", r.rel_std_pct[k]).c_str(),
+                fmt("%.5f", x_adaptive[k]).c_str(), fmt("%.5f", a_truth[k]).c_str(),
+                r.identifiable[k] ? fmt("%+.2f", pct(r.x[k], a_truth[k])).c_str() : "-",
+                fmt("%+.2f", pct(x_adaptive[k], a_truth[k])).c_str());
+  }
+
+  // --- friction -------------------------------------------------------------------------
+  const AdaptiveController f_id = frictionModel(cfg.controller, layout, r.x);
+  const AdaptiveController f_ad = frictionModel(cfg.controller, layout, x_adaptive);
+  const double band = layout.hinge.enabled ? layout.hinge.band_high_rad_s : 0.0;
+  Json friction_json = Json::array();
+  for (int j = 0; j < kJoints; ++j) {
+    const double lo = id.velocity_min[j], hi = id.velocity_max[j];
+    std::printf("\n  friction, joint %d: RBF h = %g, k = %d..%d; hinge %s; visited %.3f..%.3f rad/s\n", j + 1,
+                layout.rbf[j].h, layout.rbf[j].k_min, layout.rbf[j].k_max,
+                layout.hinge.enabled ? (layout.hinge.coulomb_step ? "Coulomb step" : "band") : "off", lo, hi);
+    std::printf("  %10s %12s %12s %12s   [N m]\n", "v [rad/s]", "identified", "adaptive", "truth");
+    for (double v : {-0.75, -0.5, -0.25, -0.05, 0.05, 0.25, 0.5, 0.75}) {
+      if (v < lo || v > hi) continue;
+      const double tv = truth ? truth->friction[j].velocityTorque(v) / ratio[j] : std::nan("");
+      std::printf("  %10.2f %12.4f %12.4f %12s\n", v, f_id.learnedFriction(j, v), f_ad.learnedFriction(j, v),
+                  fmt("%.4f", tv).c_str());
+    }
+    Json jj;
+    jj["joint"] = j + 1;
+    jj["visited_rad_s"] = {number(lo), number(hi)};
+    jj["band_rad_s"] = band;
+    if (truth) {
+      const auto truth_nm = [&](double v) { return truth->friction[j].velocityTorque(v) / ratio[j]; };
+      const FrictionBandScore s_id = frictionErrorOutsideBand(f_id, j, truth_nm, lo, hi, band);
+      const FrictionBandScore s_ad = frictionErrorOutsideBand(f_ad, j, truth_nm, lo, hi, band);
+      std::printf("  max error over the visited range%s: identified %.2f %%, adaptive %.2f %% of the peak %.3f N m\n",
+                  band > 0.0 ? fmt(" with |v| >= %.3f rad/s", band).c_str() : "", s_id.error_pct_of_peak,
+                  s_ad.error_pct_of_peak, s_id.peak_nm);
+      jj["error_pct_of_peak"] = {{"identified", number(s_id.error_pct_of_peak)},
+                                 {"adaptive", number(s_ad.error_pct_of_peak)}};
+      jj["peak_nm"] = number(s_id.peak_nm);
+    }
+    if (layout.hinge.enabled) {
+      const int cp = layout.hingeColumn(j, 0), cn = layout.hingeColumn(j, 1);
+      std::printf("  hinge B+ / B-: identified %s / %s N m (rel. std %s / %s %%), adaptive %.4f / %.4f",
+                  fmt("%.4f", r.x[cp]).c_str(), fmt("%.4f", r.x[cn]).c_str(), fmt("%.2f", r.rel_std_pct[cp]).c_str(),
+                  fmt("%.2f", r.rel_std_pct[cn]).c_str(), x_adaptive[cp], x_adaptive[cn]);
+      if (truth) std::printf(", true Coulomb %.4f", truth->friction[j].coulomb_nm / ratio[j]);
+      std::printf("\n");
+    }
+    friction_json.push_back(jj);
+  }
+
+  // --- torque RMS -------------------------------------------------------------------
+  const Vec2 fit_rms_ad = identify::torqueRmsError(id.w_train, id.tau_train, x_adaptive, id.train_rows[0]);
+  const Vec2 fit_tau_rms = identify::torqueRms(id.tau_train, id.train_rows[0]);
+  std::printf("\n  torque RMS error [N m] (%% of the torque's RMS), low-passed at %.1f Hz:\n", settings.cutoff_hz);
+  std::printf("    training samples:   identified %.4f / %.4f (%.2f / %.2f %%), adaptive %.4f / %.4f (%.2f / %.2f %%)\n",
+              r.residual_rms_nm[0], r.residual_rms_nm[1], 100 * r.residual_rms_nm[0] / fit_tau_rms[0],
+              100 * r.residual_rms_nm[1] / fit_tau_rms[1], fit_rms_ad[0], fit_rms_ad[1],
+              100 * fit_rms_ad[0] / fit_tau_rms[0], 100 * fit_rms_ad[1] / fit_tau_rms[1]);
+  Json validation;
+  validation["samples"] = id.validate_rows;
+  if (id.validate_rows > 0) {
+    const Vec2 v_id = identify::torqueRmsError(id.w_validate, id.tau_validate, r.x, id.validate_rows);
+    const Vec2 v_ad = identify::torqueRmsError(id.w_validate, id.tau_validate, x_adaptive, id.validate_rows);
+    const Vec2 v_tau = identify::torqueRms(id.tau_validate, id.validate_rows);
+    std::printf("    validation phases:  identified %.4f / %.4f (%.2f / %.2f %%), adaptive %.4f / %.4f (%.2f / %.2f %%)\n",
+                v_id[0], v_id[1], 100 * v_id[0] / v_tau[0], 100 * v_id[1] / v_tau[1], v_ad[0], v_ad[1],
+                100 * v_ad[0] / v_tau[0], 100 * v_ad[1] / v_tau[1]);
+    Json phases = Json::array();
+    for (const auto& [p, rows] : validate_phase_rows) phases.push_back(cfg.phase_names[p]);
+    validation["phases"] = phases;
+    validation["torque_rms_nm"] = {{"identified", {v_id[0], v_id[1]}}, {"adaptive", {v_ad[0], v_ad[1]}},
+                                   {"torque", {v_tau[0], v_tau[1]}}};
+    validation["torque_rms_pct"] = {
+        {"identified", {100 * v_id[0] / v_tau[0], 100 * v_id[1] / v_tau[1]}},
+        {"adaptive", {100 * v_ad[0] / v_tau[0], 100 * v_ad[1] / v_tau[1]}}};
+  } else {
+    std::printf("    validation phases:  none in this run (no phase with validate: true)\n");
+  }
+
+  // --- identified.json ----------------------------------------------------------------
+  Json j;
+  j["armd_version"] = ARMD_VERSION;
+  j["run_dir"] = dir;
+  j["log_rate_hz"] = log.rate_hz;
+  j["torque"] = measured ? "measured" : "cmd";
+  j["cutoff_hz"] = settings.cutoff_hz;
+  j["decimation"] = id.decimation;
+  j["fit_rate_hz"] = log.rate_hz / id.decimation;
+  Json train_phases = Json::array();
+  for (const auto& [p, rows] : train_phase_rows) train_phases.push_back(cfg.phase_names[p]);
+  j["training_phases"] = train_phases;
+  j["exclude_below_rad_s"] = {settings.exclude_below_rad_s[0], settings.exclude_below_rad_s[1]};
+  j["training_rows"] = {id.train_rows[0], id.train_rows[1]};
+  j["columns"] = cols;
+  j["rank"] = r.rank;
+  j["condition"] = number(r.condition);
+  j["sigma_nm"] = {r.sigma_nm[0], r.sigma_nm[1]};
+  j["truth_known"] = truth != nullptr;
+  j["km_ratio"] = {ratio[0], ratio[1]};
+  Json a = Json::object();
+  for (int k = 0; k < kParams; ++k) {
+    a[layout.columnName(k)] = {{"identified", r.identifiable[k] ? number(r.x[k]) : Json(nullptr)},
+                               {"rel_std_pct", number(r.rel_std_pct[k])},
+                               {"adaptive", x_adaptive[k]},
+                               {"truth", number(a_truth[k])},
+                               {"identified_error_pct", r.identifiable[k] ? number(pct(r.x[k], a_truth[k])) : Json(nullptr)},
+                               {"adaptive_error_pct", number(pct(x_adaptive[k], a_truth[k]))}};
+  }
+  j["a"] = a;
+  Json fr = Json::object();
+  for (int c = kParams; c < cols; ++c) {
+    fr[layout.columnName(c)] = {{"identified", r.identifiable[c] ? number(r.x[c]) : Json(nullptr)},
+                                {"rel_std_pct", number(r.rel_std_pct[c])},
+                                {"adaptive", x_adaptive[c]}};
+  }
+  j["friction_coefficients_nm"] = fr;
+  j["friction"] = friction_json;
+  j["training_torque_rms_nm"] = {{"identified", {r.residual_rms_nm[0], r.residual_rms_nm[1]}},
+                                 {"adaptive", {fit_rms_ad[0], fit_rms_ad[1]}},
+                                 {"torque", {fit_tau_rms[0], fit_tau_rms[1]}}};
+  j["validation"] = validation;
+  const std::string out_path = dir + "/identified.json";
+  if (!writeFileAtomic(out_path, j.dump(2) + "\n", &error)) {
+    std::fprintf(stderr, "armd identify: %s: not written\n", error.c_str());
+    return kExitOutput;
+  }
+  std::printf("\n  written: %s\n", out_path.c_str());
+  return kExitCompleted;
+}
+
+}  // namespace
+
+int runIdentify(const CliOptions& options) {
+  try {
+    return identifyRun(options);
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "armd identify: %s\n", e.message.c_str());
+    return kExitConfig;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "armd identify: internal error: %s\n", e.what());
+    return kExitInternal;
+  }
+}
+
+}  // namespace armd

@@ -1,0 +1,301 @@
+#include "armd/identify/identification.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include "armd/core/arm_model.hpp"
+#include "armd/core/elliptic_design.hpp"
+
+namespace armd::identify {
+
+int ModelLayout::rbfColumn(int joint, int node) const {
+  return kParams + (joint == 0 ? 0 : rbf[0].nodeCount()) + node;
+}
+
+int ModelLayout::hingeColumn(int joint, int term) const {
+  if (!hinge.enabled) return -1;
+  return kParams + rbf[0].nodeCount() + rbf[1].nodeCount() + 2 * joint + term;
+}
+
+int ModelLayout::columns() const {
+  return kParams + rbf[0].nodeCount() + rbf[1].nodeCount() + (hinge.enabled ? 2 * kJoints : 0);
+}
+
+std::string ModelLayout::columnName(int column) const {
+  if (column < kParams) return "a" + std::to_string(column + 1);
+  int c = column - kParams;
+  for (int j = 0; j < kJoints; ++j) {
+    if (c < rbf[j].nodeCount()) return "rbf" + std::to_string(j + 1) + "_k" + std::to_string(rbf[j].k_min + c);
+    c -= rbf[j].nodeCount();
+  }
+  return "hinge" + std::to_string(c / 2 + 1) + (c % 2 == 0 ? "_pos" : "_neg");
+}
+
+std::vector<double> zeroPhaseFilter(const SosCoefficients& sos, const std::vector<double>& x, int pad) {
+  const int n = static_cast<int>(x.size());
+  if (n < 2) return x;
+  pad = std::clamp(pad, 0, n - 1);
+  // Odd reflection about each end point, as SciPy's filtfilt pads.
+  std::vector<double> ext(static_cast<std::size_t>(n + 2 * pad));
+  for (int i = 0; i < pad; ++i) ext[i] = 2.0 * x[0] - x[pad - i];
+  std::copy(x.begin(), x.end(), ext.begin() + pad);
+  for (int i = 1; i <= pad; ++i) ext[n + pad - 1 + i] = 2.0 * x[n - 1] - x[n - 1 - i];
+  SosFilter f;
+  f.configure(sos);
+  f.reset(ext.front());
+  for (double& v : ext) v = f.filter(v);  // forward
+  f.reset(ext.back());
+  for (auto it = ext.rbegin(); it != ext.rend(); ++it) *it = f.filter(*it);  // backward: zero phase
+  return std::vector<double>(ext.begin() + pad, ext.begin() + pad + n);
+}
+
+std::vector<double> centralDifference(const std::vector<double>& x, double dt_s) {
+  const std::size_t n = x.size();
+  std::vector<double> d(n, 0.0);
+  if (n < 2) return d;
+  d[0] = (x[1] - x[0]) / dt_s;
+  d[n - 1] = (x[n - 1] - x[n - 2]) / dt_s;
+  for (std::size_t i = 1; i + 1 < n; ++i) d[i] = (x[i + 1] - x[i - 1]) / (2.0 * dt_s);
+  return d;
+}
+
+void observationColumn(const ModelLayout& layout, int column, const std::vector<double> q[kJoints],
+                       const std::vector<double> dq[kJoints], const std::vector<double> ddq[kJoints],
+                       std::vector<double> rows[kJoints]) {
+  const std::size_t n = q[0].size();
+  for (int j = 0; j < kJoints; ++j) rows[j].assign(n, 0.0);
+  if (column < kParams) {  // the controller's regressor
+    for (std::size_t i = 0; i < n; ++i) {
+      const Mat29 y = regressorEstimation(JointAngles(Vec2(q[0][i], q[1][i])), Vec2(dq[0][i], dq[1][i]),
+                                          Vec2(ddq[0][i], ddq[1][i]));
+      rows[0][i] = y(0, column);
+      rows[1][i] = y(1, column);
+    }
+    return;
+  }
+  for (int j = 0; j < kJoints; ++j) {
+    const int node = column - layout.rbfColumn(j, 0);
+    if (node < 0 || node >= layout.rbf[j].nodeCount()) continue;
+    RbfNetwork net;  // the controller's hat basis (2-28), saturated at the lattice edge
+    net.configure(layout.rbf[j]);
+    for (std::size_t i = 0; i < n; ++i) {
+      const RbfNetwork::Activation act = net.activation(dq[j][i]);
+      for (int a = 0; a < act.count; ++a)
+        if (act.node[a] == node) rows[j][i] = act.weight[a];
+    }
+    return;
+  }
+  for (int j = 0; j < kJoints; ++j) {
+    for (int term = 0; term < 2; ++term) {
+      if (column != layout.hingeColumn(j, term)) continue;
+      HingeFriction hinge;  // the controller's hinge terms: evaluate() with a unit coefficient
+      hinge.configure(layout.hinge);
+      hinge.set(term == 0 ? 1.0 : 0.0, term == 1 ? 1.0 : 0.0);
+      for (std::size_t i = 0; i < n; ++i) rows[j][i] = hinge.evaluate(dq[j][i]);
+      return;
+    }
+  }
+}
+
+bool weightedLeastSquares(const Eigen::MatrixXd& w, const Eigen::VectorXd& tau, const std::vector<int>& row_joint,
+                          WlsResult* result, std::string* error) {
+  const Eigen::Index rows = w.rows(), cols = w.cols();
+  if (cols == 0 || rows != tau.size() || rows != static_cast<Eigen::Index>(row_joint.size())) {
+    *error = "observation matrix " + std::to_string(rows) + " x " + std::to_string(cols) + ", torque " +
+             std::to_string(tau.size()) + ", joint labels " + std::to_string(row_joint.size()) + ": sizes differ";
+    return false;
+  }
+  if (!w.allFinite() || !tau.allFinite()) {
+    *error = "the observation matrix or the torque has a non-finite entry";
+    return false;
+  }
+  Eigen::Index joint_rows[kJoints] = {0, 0};
+  for (int j : row_joint) {
+    if (j < 0 || j >= kJoints) {
+      *error = "joint label " + std::to_string(j) + " is not 0 or 1";
+      return false;
+    }
+    ++joint_rows[j];
+  }
+  // Columns scaled to unit norm: the pivoting and the rank decision see shapes, not units.
+  const Eigen::VectorXd norms = w.colwise().norm().transpose();
+  const double max_norm = norms.maxCoeff();
+  std::vector<Eigen::Index> candidates;
+  for (Eigen::Index c = 0; c < cols; ++c)
+    if (norms[c] > 1e-12 * max_norm) candidates.push_back(c);
+  Eigen::MatrixXd ws(rows, static_cast<Eigen::Index>(candidates.size()));
+  for (std::size_t k = 0; k < candidates.size(); ++k) ws.col(k) = w.col(candidates[k]) / norms[candidates[k]];
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> pivoted(ws);
+  pivoted.setThreshold(1e-10);
+  const Eigen::Index rank = pivoted.rank();
+  std::vector<Eigen::Index> kept;  // the independent columns (base parameters), in column order
+  for (Eigen::Index k = 0; k < rank; ++k) kept.push_back(candidates[pivoted.colsPermutation().indices()[k]]);
+  std::sort(kept.begin(), kept.end());
+  const Eigen::Index p = static_cast<Eigen::Index>(kept.size());
+  if (p == 0 || rows - p < 1 || joint_rows[0] == 0 || joint_rows[1] == 0) {
+    *error = std::to_string(rows) + " rows (" + std::to_string(joint_rows[0]) + " / " +
+             std::to_string(joint_rows[1]) + " per joint) for " + std::to_string(p) +
+             " identifiable columns: too few samples";
+    return false;
+  }
+  Eigen::MatrixXd wk(rows, p);
+  Eigen::VectorXd scale(p);
+  for (Eigen::Index k = 0; k < p; ++k) {
+    scale[k] = norms[kept[k]];
+    wk.col(k) = w.col(kept[k]) / scale[k];
+  }
+  // First pass, unweighted: sigma_j^2 = |rho_j|^2 / (r_j - p r_j / r), each joint's share
+  // of the degrees of freedom.
+  const Eigen::VectorXd x0 = wk.householderQr().solve(tau);
+  const Eigen::VectorXd rho0 = tau - wk * x0;
+  double sq[kJoints] = {0.0, 0.0};
+  for (Eigen::Index r = 0; r < rows; ++r) sq[row_joint[r]] += rho0[r] * rho0[r];
+  const double tau_rms = std::sqrt(tau.squaredNorm() / static_cast<double>(rows));
+  for (int j = 0; j < kJoints; ++j) {
+    const double dof = static_cast<double>(joint_rows[j]) * (1.0 - static_cast<double>(p) / static_cast<double>(rows));
+    result->sigma_nm[j] = std::max(std::sqrt(sq[j] / dof), 1e-12 * std::max(tau_rms, 1e-300));
+  }
+  // Second pass: each joint's rows divided by sigma_j.
+  Eigen::MatrixXd ww = wk;
+  Eigen::VectorXd tw = tau;
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    ww.row(r) /= result->sigma_nm[row_joint[r]];
+    tw[r] /= result->sigma_nm[row_joint[r]];
+  }
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(ww);
+  const Eigen::VectorXd xs = qr.solve(tw);
+  const double sigma2 = (tw - ww * xs).squaredNorm() / static_cast<double>(rows - p);
+  // cov = sigma^2 (W^T W)^-1 = sigma^2 R^-1 R^-T.
+  const Eigen::MatrixXd r_upper = qr.matrixQR().topRows(p).triangularView<Eigen::Upper>();
+  const Eigen::MatrixXd r_inv = r_upper.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(p, p));
+  const Eigen::VectorXd var = sigma2 * r_inv.rowwise().squaredNorm();
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(r_upper);
+  const Eigen::VectorXd sv = svd.singularValues();
+
+  result->x = Eigen::VectorXd::Zero(cols);
+  result->std_dev = Eigen::VectorXd::Constant(cols, std::numeric_limits<double>::quiet_NaN());
+  result->rel_std_pct = result->std_dev;
+  result->identifiable.assign(static_cast<std::size_t>(cols), false);
+  for (Eigen::Index k = 0; k < p; ++k) {
+    const Eigen::Index c = kept[k];
+    result->x[c] = xs[k] / scale[k];
+    result->std_dev[c] = std::sqrt(var[k]) / scale[k];
+    result->rel_std_pct[c] = 100.0 * result->std_dev[c] / std::abs(result->x[c]);
+    result->identifiable[static_cast<std::size_t>(c)] = true;
+  }
+  result->sigma_weighted = std::sqrt(sigma2);
+  result->rank = static_cast<int>(p);
+  result->condition = sv[p - 1] > 0.0 ? sv[0] / sv[p - 1] : std::numeric_limits<double>::infinity();
+  const Eigen::VectorXd rho = tau - w * result->x;
+  double rsq[kJoints] = {0.0, 0.0};
+  for (Eigen::Index r = 0; r < rows; ++r) rsq[row_joint[r]] += rho[r] * rho[r];
+  for (int j = 0; j < kJoints; ++j) result->residual_rms_nm[j] = std::sqrt(rsq[j] / static_cast<double>(joint_rows[j]));
+  return true;
+}
+
+Vec2 torqueRmsError(const Eigen::MatrixXd& w, const Eigen::VectorXd& tau, const Eigen::VectorXd& x,
+                    Eigen::Index joint1_rows) {
+  return torqueRms(tau - w * x, joint1_rows);
+}
+
+Vec2 torqueRms(const Eigen::VectorXd& tau, Eigen::Index joint1_rows) {
+  const Eigen::Index rest = tau.size() - joint1_rows;  // [joint 1 rows; joint 2 rows]
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  return Vec2(joint1_rows > 0 ? std::sqrt(tau.head(joint1_rows).squaredNorm() / static_cast<double>(joint1_rows)) : nan,
+              rest > 0 ? std::sqrt(tau.tail(rest).squaredNorm() / static_cast<double>(rest)) : nan);
+}
+
+bool identify(const ModelLayout& layout, const LogSignals& log, const IdentifySettings& settings,
+              Identification* out, std::string* error) {
+  const std::size_t n = log.q[0].size();
+  if (log.q[1].size() != n || log.tau[0].size() != n || log.tau[1].size() != n || log.train.size() != n ||
+      log.validate.size() != n) {
+    *error = "the positions, torques and phase masks have different lengths";
+    return false;
+  }
+  if (!(log.rate_hz > 0.0)) {
+    *error = "log rate " + std::to_string(log.rate_hz) + " Hz is not positive";
+    return false;
+  }
+  SosCoefficients sos;
+  // The controller's own elliptic design (SPEC 6), run forward and backward: 0.02 dB of
+  // ripple and 120 dB of stopband attenuation in all.
+  if (!designEllipticLowpass(EllipticSpec{5, 0.01, 60.0, settings.cutoff_hz}, log.rate_hz, &sos)) {
+    *error = "cut-off " + std::to_string(settings.cutoff_hz) + " Hz: not below half the log rate " +
+             std::to_string(log.rate_hz) + " Hz";
+    return false;
+  }
+  const int pad = static_cast<int>(std::ceil(3.0 * log.rate_hz / settings.cutoff_hz));
+  const double dt_s = 1.0 / log.rate_hz;
+  std::vector<double> qf[kJoints], dq[kJoints], ddq[kJoints], tauf[kJoints];
+  for (int j = 0; j < kJoints; ++j) {
+    qf[j] = zeroPhaseFilter(sos, log.q[j], pad);
+    dq[j] = centralDifference(qf[j], dt_s);
+    ddq[j] = centralDifference(dq[j], dt_s);
+    tauf[j] = zeroPhaseFilter(sos, log.tau[j], pad);
+  }
+  out->decimation = std::max(1, static_cast<int>(std::floor(log.rate_hz / settings.fit_rate_hz)));
+  // The record's ends, where the odd reflection and the elliptic sections' ringing bias
+  // the zero-phase output: 3 / cut-off seconds left out at each.
+  const std::size_t edge = static_cast<std::size_t>(std::ceil(3.0 * log.rate_hz / settings.cutoff_hz));
+  // Each joint's rows on its own samples: training ones with |dq_j| >= the exclusion
+  // velocity (where a position-periodic ripple falls inside the cut-off, docs/identify.md).
+  std::vector<std::size_t> train_idx[kJoints], val_idx;
+  for (std::size_t i = edge; i + edge < n; ++i) {
+    if (i % static_cast<std::size_t>(out->decimation) != 0) continue;
+    for (int j = 0; j < kJoints; ++j)
+      if (log.train[i] && std::abs(dq[j][i]) >= settings.exclude_below_rad_s[j]) train_idx[j].push_back(i);
+    if (log.validate[i]) val_idx.push_back(i);
+  }
+  const int cols = layout.columns();
+  for (int j = 0; j < kJoints; ++j) {
+    if (static_cast<int>(train_idx[j].size()) <= cols / 2) {
+      *error = std::to_string(train_idx[j].size()) + " training samples of joint " + std::to_string(j + 1) +
+               " after decimation by " + std::to_string(out->decimation) + " for " + std::to_string(cols) +
+               " columns: too few";
+      return false;
+    }
+    out->train_rows[j] = static_cast<int>(train_idx[j].size());
+  }
+  out->validate_rows = static_cast<int>(val_idx.size());
+  const Eigen::Index n1 = out->train_rows[0], nr = out->train_rows[0] + out->train_rows[1];
+  const Eigen::Index nv = static_cast<Eigen::Index>(val_idx.size());
+  const Eigen::Index offset[kJoints] = {0, n1};
+  Eigen::MatrixXd wt = Eigen::MatrixXd::Zero(nr, cols);
+  out->w_validate = Eigen::MatrixXd::Zero(2 * nv, cols);
+  Eigen::VectorXd tt(nr);
+  out->tau_validate.resize(2 * nv);
+  for (int j = 0; j < kJoints; ++j) {
+    for (std::size_t k = 0; k < train_idx[j].size(); ++k) tt[offset[j] + k] = tauf[j][train_idx[j][k]];
+    for (Eigen::Index k = 0; k < nv; ++k) out->tau_validate[j * nv + k] = tauf[j][val_idx[k]];
+  }
+  std::vector<double> rows[kJoints];
+  for (int c = 0; c < cols; ++c) {
+    observationColumn(layout, c, qf, dq, ddq, rows);
+    for (int j = 0; j < kJoints; ++j) {
+      if (std::all_of(rows[j].begin(), rows[j].end(), [](double v) { return v == 0.0; })) continue;
+      const std::vector<double> f = zeroPhaseFilter(sos, rows[j], pad);  // parallel filtering
+      for (std::size_t k = 0; k < train_idx[j].size(); ++k) wt(offset[j] + k, c) = f[train_idx[j][k]];
+      for (Eigen::Index k = 0; k < nv; ++k) out->w_validate(j * nv + k, c) = f[val_idx[k]];
+    }
+  }
+  for (int j = 0; j < kJoints; ++j) {
+    out->velocity_min[j] = std::numeric_limits<double>::infinity();
+    out->velocity_max[j] = -std::numeric_limits<double>::infinity();
+    for (std::size_t i = edge; i + edge < n; ++i) {
+      if (!log.train[i]) continue;
+      out->velocity_min[j] = std::min(out->velocity_min[j], dq[j][i]);
+      out->velocity_max[j] = std::max(out->velocity_max[j], dq[j][i]);
+    }
+  }
+  std::vector<int> row_joint(static_cast<std::size_t>(nr));
+  for (Eigen::Index r = 0; r < nr; ++r) row_joint[static_cast<std::size_t>(r)] = r < n1 ? 0 : 1;
+  const bool ok = weightedLeastSquares(wt, tt, row_joint, &out->wls, error);
+  out->w_train = std::move(wt);
+  out->tau_train = std::move(tt);
+  return ok;
+}
+
+}  // namespace armd::identify
