@@ -264,10 +264,16 @@ int identifyRun(const CliOptions& o) {
   std::printf("armd identify %s: %zu rows at %.1f Hz, %s torque; fit on", dir.c_str(), n, log.rate_hz,
               measured ? "measured" : "command");
   for (const auto& [p, rows] : train_phase_rows) std::printf(" %s (%zu rows)", cfg.phase_names[p].c_str(), rows);
-  std::printf("\n  zero-phase low-pass %.1f Hz, decimated by %d to %.1f Hz: %d + %d rows (joint 1 + 2; |dq| >= %g / %g "
-              "rad/s), %d columns, %d identifiable, condition %.3g\n",
-              settings.cutoff_hz, id.decimation, log.rate_hz / id.decimation, id.train_rows[0], id.train_rows[1],
-              settings.exclude_below_rad_s[0], settings.exclude_below_rad_s[1], cols, r.rank, r.condition);
+  std::printf("\n  zero-phase low-pass %.1f Hz, decimated by %d to %.1f Hz: 2 x %d rows, %d columns, %d identifiable, "
+              "condition %.3g\n",
+              settings.cutoff_hz, id.decimation, log.rate_hz / id.decimation, id.train_rows[0], cols, r.rank, r.condition);
+  if (settings.exclude_below_rad_s[0] > 0.0) {
+    int fixed = 0;
+    for (bool f : id.fixed_by_first_pass) fixed += f ? 1 : 0;
+    std::printf("  second pass on |dq| >= %g rad/s: %d + %d rows (joint 1 + 2); %d friction columns (the hat nodes "
+                "inside the band, the hinge terms) kept from the first pass\n",
+                settings.exclude_below_rad_s[0], id.train_rows_second_pass[0], id.train_rows_second_pass[1], fixed);
+  }
   std::printf("  weights 1/sigma_j: sigma = %.4g / %.4g N m (joint 1 / 2)\n", r.sigma_nm[0], r.sigma_nm[1]);
   if (truth) {
     std::printf("  truth: the plant's a_true in the controller's units (Km ratio %.4f / %.4f)\n", ratio[0], ratio[1]);
@@ -344,8 +350,34 @@ int identifyRun(const CliOptions& o) {
     std::printf("    validation phases:  identified %.4f / %.4f (%.2f / %.2f %%), adaptive %.4f / %.4f (%.2f / %.2f %%)\n",
                 v_id[0], v_id[1], 100 * v_id[0] / v_tau[0], 100 * v_id[1] / v_tau[1], v_ad[0], v_ad[1],
                 100 * v_ad[0] / v_tau[0], 100 * v_ad[1] / v_tau[1]);
+    // Per phase: the rows of each validation phase, joint 1 and joint 2.
     Json phases = Json::array();
-    for (const auto& [p, rows] : validate_phase_rows) phases.push_back(cfg.phase_names[p]);
+    const Eigen::Index nv = id.validate_rows;
+    for (const auto& [p, rows] : validate_phase_rows) {
+      std::vector<Eigen::Index> sel;
+      for (Eigen::Index k = 0; k < nv; ++k)
+        if (static_cast<int>(control[1][id.validate_samples[static_cast<std::size_t>(k)]]) == p) sel.push_back(k);
+      const Eigen::Index m = static_cast<Eigen::Index>(sel.size());
+      if (m == 0) continue;
+      Eigen::MatrixXd wp(2 * m, cols);
+      Eigen::VectorXd tp(2 * m);
+      for (int jj = 0; jj < kJoints; ++jj) {
+        for (Eigen::Index k = 0; k < m; ++k) {
+          wp.row(jj * m + k) = id.w_validate.row(jj * nv + sel[static_cast<std::size_t>(k)]);
+          tp[jj * m + k] = id.tau_validate[jj * nv + sel[static_cast<std::size_t>(k)]];
+        }
+      }
+      const Vec2 p_id = identify::torqueRmsError(wp, tp, r.x, m);
+      const Vec2 p_ad = identify::torqueRmsError(wp, tp, x_adaptive, m);
+      const Vec2 p_tau = identify::torqueRms(tp, m);
+      std::printf("      %-16s  identified %.4f / %.4f (%.2f / %.2f %%), adaptive %.4f / %.4f (%.2f / %.2f %%)\n",
+                  cfg.phase_names[p].c_str(), p_id[0], p_id[1], 100 * p_id[0] / p_tau[0], 100 * p_id[1] / p_tau[1],
+                  p_ad[0], p_ad[1], 100 * p_ad[0] / p_tau[0], 100 * p_ad[1] / p_tau[1]);
+      phases.push_back({{"name", cfg.phase_names[p]},
+                        {"samples", m},
+                        {"torque_rms_nm", {{"identified", {p_id[0], p_id[1]}}, {"adaptive", {p_ad[0], p_ad[1]}},
+                                           {"torque", {p_tau[0], p_tau[1]}}}}});
+    }
     validation["phases"] = phases;
     validation["torque_rms_nm"] = {{"identified", {v_id[0], v_id[1]}}, {"adaptive", {v_ad[0], v_ad[1]}},
                                    {"torque", {v_tau[0], v_tau[1]}}};
@@ -370,6 +402,7 @@ int identifyRun(const CliOptions& o) {
   j["training_phases"] = train_phases;
   j["exclude_below_rad_s"] = {settings.exclude_below_rad_s[0], settings.exclude_below_rad_s[1]};
   j["training_rows"] = {id.train_rows[0], id.train_rows[1]};
+  j["second_pass_rows"] = {id.train_rows_second_pass[0], id.train_rows_second_pass[1]};
   j["columns"] = cols;
   j["rank"] = r.rank;
   j["condition"] = number(r.condition);
@@ -390,7 +423,8 @@ int identifyRun(const CliOptions& o) {
   for (int c = kParams; c < cols; ++c) {
     fr[layout.columnName(c)] = {{"identified", r.identifiable[c] ? number(r.x[c]) : Json(nullptr)},
                                 {"rel_std_pct", number(r.rel_std_pct[c])},
-                                {"adaptive", x_adaptive[c]}};
+                                {"adaptive", x_adaptive[c]},
+                                {"from_first_pass", static_cast<bool>(id.fixed_by_first_pass[static_cast<std::size_t>(c)])}};
   }
   j["friction_coefficients_nm"] = fr;
   j["friction"] = friction_json;

@@ -19,6 +19,13 @@ int ModelLayout::hingeColumn(int joint, int term) const {
   return kParams + rbf[0].nodeCount() + rbf[1].nodeCount() + 2 * joint + term;
 }
 
+bool ModelLayout::heldAtZero(int column) const {
+  if (!hinge.enabled) return false;
+  for (int j = 0; j < kJoints; ++j)
+    if (rbf[j].k_min <= 0 && rbf[j].k_max >= 0 && column == rbfColumn(j, -rbf[j].k_min)) return true;
+  return false;
+}
+
 int ModelLayout::columns() const {
   return kParams + rbf[0].nodeCount() + rbf[1].nodeCount() + (hinge.enabled ? 2 * kJoints : 0);
 }
@@ -207,6 +214,77 @@ Vec2 torqueRms(const Eigen::VectorXd& tau, Eigen::Index joint1_rows) {
               rest > 0 ? std::sqrt(tau.tail(rest).squaredNorm() / static_cast<double>(rest)) : nan);
 }
 
+namespace {
+
+// The second pass of an exclusion (IdentifySettings::exclude_below_rad_s): joint j's rows
+// with |dq_j| >= the exclusion velocity only. What those rows cannot see stays at the first
+// pass's value, moved to the torque side: the hat nodes whose whole support lies inside
+// the excluded band and, where a band is excluded, the hinge terms (beyond the band they
+// are constant and would trade with the hats' sum).
+bool secondPass(const ModelLayout& layout, const IdentifySettings& settings, const std::vector<double> dq[kJoints],
+                const std::vector<std::size_t> train_idx[kJoints], const Eigen::MatrixXd& w, const Eigen::VectorXd& tau,
+                Identification* out, std::string* error) {
+  const int cols = layout.columns();
+  std::vector<bool>& fixed = out->fixed_by_first_pass;
+  for (int j = 0; j < kJoints; ++j) {
+    const double band = settings.exclude_below_rad_s[j];
+    if (!(band > 0.0)) continue;
+    for (int node = 0; node < layout.rbf[j].nodeCount(); ++node) {
+      const int k = layout.rbf[j].k_min + node;
+      if ((std::abs(k) + 1.0) / layout.rbf[j].h <= band) fixed[static_cast<std::size_t>(layout.rbfColumn(j, node))] = true;
+    }
+    if (layout.hinge.enabled) {
+      fixed[static_cast<std::size_t>(layout.hingeColumn(j, 0))] = true;
+      fixed[static_cast<std::size_t>(layout.hingeColumn(j, 1))] = true;
+    }
+  }
+  const WlsResult first = out->wls;
+  Eigen::VectorXd x_fixed = Eigen::VectorXd::Zero(cols);
+  for (int c = 0; c < cols; ++c)
+    if (fixed[static_cast<std::size_t>(c)]) x_fixed[c] = first.x[c];
+  std::vector<Eigen::Index> rows;
+  std::vector<int> row_joint;
+  Eigen::Index r = 0;
+  for (int j = 0; j < kJoints; ++j) {
+    for (std::size_t k = 0; k < train_idx[j].size(); ++k, ++r) {
+      if (std::abs(dq[j][train_idx[j][k]]) < settings.exclude_below_rad_s[j]) continue;
+      rows.push_back(r);
+      row_joint.push_back(j);
+    }
+  }
+  const Eigen::Index m = static_cast<Eigen::Index>(rows.size());
+  Eigen::MatrixXd w2(m, cols);
+  Eigen::VectorXd tau2(m);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    w2.row(i) = w.row(rows[static_cast<std::size_t>(i)]);
+    tau2[i] = tau[rows[static_cast<std::size_t>(i)]] - w2.row(i).dot(x_fixed);
+  }
+  for (int c = 0; c < cols; ++c)
+    if (fixed[static_cast<std::size_t>(c)]) w2.col(c).setZero();
+  if (!weightedLeastSquares(w2, tau2, row_joint, &out->wls, error)) {
+    *error = "second pass (|dq| >= the exclusion velocity): " + *error;
+    return false;
+  }
+  for (int j = 0; j < kJoints; ++j) out->train_rows_second_pass[j] = 0;
+  for (int j : row_joint) ++out->train_rows_second_pass[j];
+  WlsResult& r2 = out->wls;
+  for (int c = 0; c < cols; ++c) {
+    if (!fixed[static_cast<std::size_t>(c)]) continue;
+    r2.x[c] = first.x[c];
+    r2.std_dev[c] = first.std_dev[c];
+    r2.rel_std_pct[c] = first.rel_std_pct[c];
+    r2.identifiable[static_cast<std::size_t>(c)] = first.identifiable[static_cast<std::size_t>(c)];
+  }
+  // The residual over all training rows, with the combined parameters.
+  const Eigen::VectorXd rho = tau - w * r2.x;
+  const Eigen::Index n1 = out->train_rows[0];
+  r2.residual_rms_nm = Vec2(std::sqrt(rho.head(n1).squaredNorm() / static_cast<double>(n1)),
+                            std::sqrt(rho.tail(rho.size() - n1).squaredNorm() / static_cast<double>(rho.size() - n1)));
+  return true;
+}
+
+}  // namespace
+
 bool identify(const ModelLayout& layout, const LogSignals& log, const IdentifySettings& settings,
               Identification* out, std::string* error) {
   const std::size_t n = log.q[0].size();
@@ -240,13 +318,11 @@ bool identify(const ModelLayout& layout, const LogSignals& log, const IdentifySe
   // The record's ends, where the odd reflection and the elliptic sections' ringing bias
   // the zero-phase output: 3 / cut-off seconds left out at each.
   const std::size_t edge = static_cast<std::size_t>(std::ceil(3.0 * log.rate_hz / settings.cutoff_hz));
-  // Each joint's rows on its own samples: training ones with |dq_j| >= the exclusion
-  // velocity (where a position-periodic ripple falls inside the cut-off, docs/identify.md).
   std::vector<std::size_t> train_idx[kJoints], val_idx;
   for (std::size_t i = edge; i + edge < n; ++i) {
     if (i % static_cast<std::size_t>(out->decimation) != 0) continue;
     for (int j = 0; j < kJoints; ++j)
-      if (log.train[i] && std::abs(dq[j][i]) >= settings.exclude_below_rad_s[j]) train_idx[j].push_back(i);
+      if (log.train[i]) train_idx[j].push_back(i);
     if (log.validate[i]) val_idx.push_back(i);
   }
   const int cols = layout.columns();
@@ -260,6 +336,7 @@ bool identify(const ModelLayout& layout, const LogSignals& log, const IdentifySe
     out->train_rows[j] = static_cast<int>(train_idx[j].size());
   }
   out->validate_rows = static_cast<int>(val_idx.size());
+  out->validate_samples = val_idx;
   const Eigen::Index n1 = out->train_rows[0], nr = out->train_rows[0] + out->train_rows[1];
   const Eigen::Index nv = static_cast<Eigen::Index>(val_idx.size());
   const Eigen::Index offset[kJoints] = {0, n1};
@@ -273,6 +350,7 @@ bool identify(const ModelLayout& layout, const LogSignals& log, const IdentifySe
   }
   std::vector<double> rows[kJoints];
   for (int c = 0; c < cols; ++c) {
+    if (layout.heldAtZero(c)) continue;  // a zero column: not identifiable, x = 0
     observationColumn(layout, c, qf, dq, ddq, rows);
     for (int j = 0; j < kJoints; ++j) {
       if (std::all_of(rows[j].begin(), rows[j].end(), [](double v) { return v == 0.0; })) continue;
@@ -292,7 +370,9 @@ bool identify(const ModelLayout& layout, const LogSignals& log, const IdentifySe
   }
   std::vector<int> row_joint(static_cast<std::size_t>(nr));
   for (Eigen::Index r = 0; r < nr; ++r) row_joint[static_cast<std::size_t>(r)] = r < n1 ? 0 : 1;
-  const bool ok = weightedLeastSquares(wt, tt, row_joint, &out->wls, error);
+  out->fixed_by_first_pass.assign(static_cast<std::size_t>(cols), false);
+  bool ok = weightedLeastSquares(wt, tt, row_joint, &out->wls, error);
+  if (ok && (settings.exclude_below_rad_s.array() > 0.0).any()) ok = secondPass(layout, settings, dq, train_idx, wt, tt, out, error);
   out->w_train = std::move(wt);
   out->tau_train = std::move(tt);
   return ok;

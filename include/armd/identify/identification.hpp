@@ -35,6 +35,11 @@ struct ModelLayout {
   int rbfColumn(int joint, int node) const;   // column of joint's node (index from k_min)
   int hingeColumn(int joint, int term) const; // term 0 = B+, 1 = B-; -1 without hinge
   int columns() const;
+  // With the hinge terms, each joint's zero-velocity node (k = 0) is held at 0: the hats sum
+  // to one (a partition of unity) and B+ / B- to one outside |dq| < band_low, so a constant
+  // could otherwise move between the network and the hinge terms, seen only by the few
+  // samples inside that band. The hinge terms then carry the step, the network the rest.
+  bool heldAtZero(int column) const;
   std::string columnName(int column) const;   // "a1", "rbf1_k-3", "hinge2_pos", ...
 };
 
@@ -84,10 +89,11 @@ struct LogSignals {
 struct IdentifySettings {
   double cutoff_hz = 10.0;       // the zero-phase low-pass of q, of W's columns and of tau
   double fit_rate_hz = 25.0;     // decimated to about this rate (Gautier: 2.5 x the cut-off)
-  // Joint j's rows leave out the samples with |dq_j| below this [rad/s]: where a harmonic
-  // drive's position ripple (n cycles per output turn) falls inside the cut-off, below
-  // 2 pi cutoff_hz / n, it is a disturbance the feedback answers, correlated with q'' and
-  // biasing a1, a3 (docs/identify.md). 0 = use every sample.
+  // A second pass whose joint-j rows leave out the samples with |dq_j| below this [rad/s]:
+  // where a harmonic drive's position ripple (n cycles per output turn) falls inside the
+  // cut-off, below 2 pi cutoff_hz / n, it is a disturbance the feedback answers, correlated
+  // with q'' and biasing a1, a3 (docs/identify.md). The hat nodes inside that band and the
+  // hinge terms keep the first pass's values. 0 = one pass on every sample.
   Vec2 exclude_below_rad_s = Vec2::Zero();
 };
 
@@ -96,10 +102,13 @@ struct Identification {
   int decimation = 1;            // every decimation-th sample is kept
   int train_rows[kJoints] = {0, 0};  // decimated training samples of each joint (its rows)
   int validate_rows = 0;             // decimated validation samples (each gives two rows)
+  int train_rows_second_pass[kJoints] = {0, 0};  // with an exclusion: the rows of the second pass
+  std::vector<bool> fixed_by_first_pass;         // columns the second pass took from the first
   Eigen::MatrixXd w_train;       // W on the decimated training samples (train_rows[0] joint-1 rows, then joint 2's)
   Eigen::VectorXd tau_train;     // the filtered torque there
   Eigen::MatrixXd w_validate;    // W on the decimated validation samples (joint 1 rows, then joint 2)
   Eigen::VectorXd tau_validate;  // the filtered torque there
+  std::vector<std::size_t> validate_samples;  // which samples of the log those rows are
   Vec2 velocity_min = Vec2::Zero(), velocity_max = Vec2::Zero();  // dq over the training samples
 };
 
