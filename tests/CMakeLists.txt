@@ -28,6 +28,7 @@ add_executable(armd_runtime_tests
   runtime/test_config.cpp
   runtime/test_config_composition.cpp
   runtime/test_rig_workflow.cpp
+  runtime/test_identify.cpp
   runtime/test_learned_params.cpp
   runtime/test_spsc_queue.cpp
   runtime/test_sim_backend.cpp
