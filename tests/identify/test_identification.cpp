@@ -58,6 +58,8 @@ TEST(ModelLayout, NamesColumnsAsParamsCsv) {
   EXPECT_EQ(l.columnName(l.rbfColumn(1, 40)), "rbf2_k20");
   EXPECT_EQ(l.columnName(l.hingeColumn(1, 1)), "hinge2_neg");
   EXPECT_EQ(controllerLayout(false).hingeColumn(0, 0), -1);
+  EXPECT_TRUE(l.heldAtZero(l.rbfColumn(1, 20)));                    // k = 0 with hinge terms
+  EXPECT_FALSE(controllerLayout(false).heldAtZero(l.rbfColumn(1, 20)));  // not without
 }
 
 // A known system with different noise on each joint's rows: the weights find the two
@@ -241,6 +243,22 @@ TEST(Identify, WithHingeTermsTheFrictionStillFollows) {
   std::string error;
   ASSERT_TRUE(identify(layout, log, IdentifySettings{}, &id, &error)) << error;
   for (int k : {0, 2, 7, 8}) EXPECT_NEAR(id.wls.x[k], a[k], 0.03 * std::abs(a[k])) << "a" << k + 1;
+  // The zero-velocity nodes are held at 0, so the step is in B+ / B- and the network has the rest.
+  for (int j = 0; j < kJoints; ++j) {
+    EXPECT_FALSE(id.wls.identifiable[layout.rbfColumn(j, 20)]);
+    EXPECT_NEAR(id.wls.x[layout.hingeColumn(j, 0)], 2.0, 0.1) << "joint " << j + 1;
+    EXPECT_NEAR(id.wls.x[layout.hingeColumn(j, 1)], -2.0, 0.1) << "joint " << j + 1;
+    RbfNetwork net;
+    net.configure(layout.rbf[j]);
+    HingeFriction hinge;
+    hinge.configure(layout.hinge);
+    for (int k = 0; k < layout.rbf[j].nodeCount(); ++k) net.setCoefficient(k, id.wls.x[layout.rbfColumn(j, k)]);
+    hinge.set(id.wls.x[layout.hingeColumn(j, 0)], id.wls.x[layout.hingeColumn(j, 1)]);
+    for (double v : {-0.6, -0.3, -0.1, 0.1, 0.3, 0.6}) {
+      const double truth = (j == 0 ? 0.3 : 0.2) * v + 0.1 * std::tanh(v / 0.1) + (v > 0 ? 2.0 : -2.0);
+      EXPECT_NEAR(net.evaluate(v) + hinge.evaluate(v), truth, 0.05) << "joint " << j + 1 << " at " << v;
+    }
+  }
 }
 
 TEST(Identify, RefusesBadInput) {
