@@ -8,6 +8,7 @@
 // corrupt input or too little data (nothing written), 5 identified.json could not be
 // written (the table was printed), 1 internal error.
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -391,6 +392,11 @@ int identifyRun(const CliOptions& o) {
   Json j;
   j["armd_version"] = ARMD_VERSION;
   j["run_dir"] = dir;
+  // Which log this came from: a later run into RUN_DIR with --replace leaves this file
+  // (it is not in the run's manifest), and these then no longer match control.csv.
+  struct stat control_stat {};
+  j["control_csv_bytes"] = ::stat(control_path.c_str(), &control_stat) == 0 ? Json(control_stat.st_size) : Json(nullptr);
+  j["control_rows"] = n;
   j["log_rate_hz"] = log.rate_hz;
   j["torque"] = measured ? "measured" : "cmd";
   j["cutoff_hz"] = settings.cutoff_hz;

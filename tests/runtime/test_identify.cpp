@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -96,7 +97,11 @@ TEST_F(IdentifyInputs, AShortRunIsIdentifiedAndTheJsonHasItsKeys) {
   const auto id = runArmdBinary("identify " + run());
   ASSERT_EQ(id.exit_code, 0) << id.output;
   const YAML::Node j = identified(run());
-  for (const char* key : {"armd_version", "run_dir", "log_rate_hz", "torque", "cutoff_hz", "decimation", "fit_rate_hz",
+  const std::string control = test::readFile(run() + "/control.csv");
+  EXPECT_EQ(j["control_rows"].as<std::size_t>() + 1,  // + the header
+            static_cast<std::size_t>(std::count(control.begin(), control.end(), '\n')));
+  EXPECT_EQ(j["control_csv_bytes"].as<std::size_t>(), control.size());
+  for (const char* key : {"armd_version", "run_dir", "control_csv_bytes", "control_rows", "log_rate_hz", "torque", "cutoff_hz", "decimation", "fit_rate_hz",
                           "exclude_below_rad_s", "training_phases", "training_rows", "second_pass_rows", "columns",
                           "rank", "condition", "sigma_nm", "truth_known", "km_ratio", "a",
                           "friction_coefficients_nm", "friction", "training_torque_rms_nm", "validation"}) {
