@@ -29,6 +29,9 @@
 #   CliOutputs.SaveParamsIsNeverOk..., Cli.ThesisTrajectory..., Cli.VirtualClockRuns...,
 #   ComediTraining.Converges...: a training (or two) before the task each checks;
 # - Sweep.*: tools/armd-sweep's local and Slurm runs (a Python driver of whole trainings);
+# - IdentifyMustShow.*: a 600 s training logged at 1 kHz on each plant before the fit
+#   (issue 21); armd identify itself runs here on a short run (IdentifyInputs.*) and its
+#   math in the unit tests;
 # - Report.*: tools/armd-report on a short run of each kind, MuJoCo's included, and the
 #   pages in headless Chromium (issue 21): Python and the browser, over the armd runs the
 #   normal build already checks (LogFormat.Headers is not even registered here);
@@ -45,6 +48,6 @@ exclude='FuzzReplay\.mjcf|SpscQueueUnderThreadSanitizer|AllocationCounter|Alloca
 exclude+='|armd_alloc_tests_NOT_BUILT|armd_comedi_alloc_tests_NOT_BUILT|armd_mujoco_tests_NOT_BUILT'
 exclude+='|^RigWorkflow\.|^SimCollision\.|^CollisionRecover\.NothingReArms|^CliForce\.(Stationary|Dynamic)Estimate'
 exclude+='|^CliCompliance\.|^GatedTraining\.|^CliOutputs\.SaveParamsIsNeverOk|^Cli\.ThesisTrajectory|^Cli\.VirtualClockRuns'
-exclude+='|^ComediTraining\.Converges|^Sweep\.|^Report\.|^CliRig\.WithoutTheHardwareTrain'
+exclude+='|^ComediTraining\.Converges|^Sweep\.|^Report\.|^IdentifyMustShow\.|^CliRig\.WithoutTheHardwareTrain'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-san --output-on-failure -j "$(nproc)" -E "$exclude" "$@"
