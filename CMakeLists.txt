@@ -67,6 +67,7 @@ add_library(armd_runtime STATIC
   src/runtime/input_file.cpp
   src/runtime/log_dir.cpp
   src/runtime/flight_recorder.cpp
+  src/runtime/telemetry.cpp
 )
 target_include_directories(armd_runtime PUBLIC include)
 target_link_libraries(armd_runtime PUBLIC armd_core yaml-cpp spdlog::spdlog Threads::Threads)

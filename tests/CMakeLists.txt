@@ -35,9 +35,10 @@ add_executable(armd_runtime_tests
   runtime/test_inputs.cpp
   runtime/test_outputs.cpp
   runtime/test_collision.cpp
+  runtime/test_telemetry.cpp
   scoring/test_cycle_scoring.cpp
 )
-target_link_libraries(armd_runtime_tests PRIVATE armd_app GTest::gtest GTest::gtest_main)
+target_link_libraries(armd_runtime_tests PRIVATE armd_app GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(armd_runtime_tests PRIVATE
   ARMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ARMD_BINARY="$<TARGET_FILE:armd>")
 add_dependencies(armd_runtime_tests armd)
@@ -73,6 +74,16 @@ if(ARMD_BUILD_BENCH)
   add_executable(armd_bench_training_run bench/bench_training_run.cpp)
   target_link_libraries(armd_bench_training_run PRIVATE armd_app benchmark::benchmark)
   target_compile_definitions(armd_bench_training_run PRIVATE ARMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # Telemetry's cost to the control thread (issue 21): sim_realtime in real time with
+  # telemetry off and on at 100 Hz, interleaved; wake-up p50/p99/max per run and their
+  # spread. A number to read, not a CTest timing assertion (tests/bench/bench_telemetry.py).
+  find_package(Python3 COMPONENTS Interpreter)
+  if(Python3_FOUND)
+    add_custom_target(armd_bench_telemetry
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_telemetry.py --armd $<TARGET_FILE:armd>
+              --source ${PROJECT_SOURCE_DIR}
+      DEPENDS armd USES_TERMINAL)
+  endif()
 endif()
 
 if(ARMD_WITH_COMEDI AND EXISTS ${PROJECT_SOURCE_DIR}/tests/comedi/CMakeLists.txt)

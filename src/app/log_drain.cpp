@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 
 #include "armd/runtime/learned_params.hpp"
 #include "armd/runtime/yaml_reader.hpp"
@@ -38,6 +39,14 @@ LogDrain::LogDrain(LogDirectory& dir, const Config& cfg, LogQueues& queues)
   control_csv_.open(createOrThrow(dir, "control.csv"), dir.path() + "/control.csv", controlCsvHeader());
   params_csv_.open(createOrThrow(dir, "params.csv"), dir.path() + "/params.csv", paramsCsvHeader(lattice_));
   if (control_csv_.failed() || params_csv_.failed()) throw ConfigError(writeFailures());
+  if (cfg.telemetry.enabled) {
+    TelemetryContent content;
+    content.compliance = cfg.compliance.enabled;
+    if (!telemetry_.open(cfg.telemetry, cfg.run.control_log_rate_hz, content, &error)) throw ConfigError(error);
+    spdlog::info("telemetry: JSON datagrams to {}:{} at {:g} Hz of run time (PlotJuggler: UDP server, json, "
+                 "timestamp field t_s)",
+                 cfg.telemetry.host, cfg.telemetry.port, cfg.telemetry.rate_hz);
+  }
 }
 
 std::string collisionChannelName(int channel) {
@@ -66,6 +75,7 @@ void LogDrain::drainOnce() {
   while (queues_.control.tryPop(rec)) {
     completeControlRecord(cfg_, &rec);
     control_csv_.writeControl(rec);
+    telemetry_.offer(rec);
   }
   CycleScoreRecord score;
   while (queues_.scores.tryPop(score)) cycle_scorer_.add(score, queues_.score_models);
@@ -113,6 +123,12 @@ void LogDrain::reportFailures() {
   if (params_csv_.failed() && !params_failure_reported_) {
     params_failure_reported_ = true;
     spdlog::error("{}; params.csv stops here, control goes on", params_csv_.errorText());
+  }
+  if (telemetry_.dropped() > 0 && !telemetry_drop_reported_) {
+    telemetry_drop_reported_ = true;
+    spdlog::warn("telemetry: a datagram could not be sent ({}); such drops are counted in summary.json, the run "
+                 "goes on",
+                 std::strerror(telemetry_.firstErrno()));
   }
 }
 

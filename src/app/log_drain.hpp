@@ -18,6 +18,7 @@
 #include "armd/runtime/outputs.hpp"
 #include "armd/runtime/records.hpp"
 #include "armd/runtime/spsc_queue.hpp"
+#include "armd/runtime/telemetry.hpp"
 
 namespace armd {
 
@@ -80,6 +81,8 @@ class LogDrain {
   std::uint64_t controlRows() const { return control_csv_.rows(); }
   std::uint64_t paramsRows() const { return params_csv_.rows(); }
   int savedSnapshots() const { return saved_.load(); }
+  // telemetry.udp (docs/telemetry.md): read after the logger has stopped.
+  const UdpTelemetry& telemetry() const { return telemetry_; }
 
   // The result of the last save-params (issue 18: the reply and status say what happened).
   struct SaveResult {
@@ -131,6 +134,8 @@ class LogDrain {
   mutable std::mutex save_mutex_;  // last_save_: written by the logger, read by the supervisor
   SaveResult last_save_;
   bool control_failure_reported_ = false, params_failure_reported_ = false;
+  UdpTelemetry telemetry_;  // sends from drainOnce, on the logger thread
+  bool telemetry_drop_reported_ = false;
 };
 
 }  // namespace armd

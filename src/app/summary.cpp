@@ -417,6 +417,17 @@ std::string summaryJson(const RunSummaryInputs& in) {
                    {"rss_max_mib", rss.max()},
                    {"samples", rss.samples()}};
   }
+  if (in.cfg.telemetry.enabled) {  // docs/telemetry.md
+    const UdpTelemetry& t = in.logs.telemetry();
+    s["telemetry"] = {{"udp",
+                       {{"host", in.cfg.telemetry.host},
+                        {"port", in.cfg.telemetry.port},
+                        {"rate_hz", in.cfg.telemetry.rate_hz},
+                        {"datagrams_sent", t.sent()},
+                        {"datagrams_dropped", t.dropped()},
+                        {"datagrams_oversized", t.oversized()},
+                        {"max_datagram_bytes", t.maxBytes()}}}};
+  }
   s["log"] = {{"rows", in.logs.controlRows()},
               {"params_rows", in.logs.paramsRows()},
               {"dropped", in.queue_rows_dropped},

@@ -1,5 +1,6 @@
 #include "armd/runtime/config.hpp"
 
+#include <arpa/inet.h>
 #include <linux/magic.h>
 #include <sys/stat.h>
 #include <sys/statfs.h>
@@ -373,6 +374,26 @@ void readRealtime(const YamlSection& s, RealtimeSettings* r) {
   s.finish();
 }
 
+// telemetry.udp (docs/telemetry.md). The datagrams are drawn from the control records, so
+// the rate cannot exceed theirs; the host is a numeric IPv4 address (no name lookup).
+void readTelemetry(const YamlSection& telemetry, const RunSettings& run, TelemetrySettings* t) {
+  const YamlSection s = telemetry.section("udp");
+  t->enabled = s.boolean("enabled", t->enabled);
+  t->host = s.text("host", t->host);
+  in_addr address{};
+  if (t->host != "localhost" && inet_pton(AF_INET, t->host.c_str(), &address) != 1) {
+    s.fail("host", "'" + printableText(t->host) + "' is not a numeric IPv4 address (e.g. 127.0.0.1) or localhost");
+  }
+  t->port = s.integer("port", t->port, Range::between(1, 65535));
+  t->rate_hz = s.number("rate_hz", t->rate_hz, Range::between(0.1, 20000.0));
+  if (t->enabled && t->rate_hz > run.control_log_rate_hz) {
+    s.fail("rate_hz", "must not exceed run.control_log_rate_hz (" + std::to_string(run.control_log_rate_hz) +
+                          " Hz): the datagrams are drawn from the control records");
+  }
+  s.finish();
+  telemetry.finish();
+}
+
 void readParams(const YamlSection& s, ParamsSettings* p) {
   p->load = s.text("load", p->load);
   p->save = s.text("save", p->save);
@@ -583,6 +604,7 @@ void loadConfig(const std::vector<std::string>& paths, const std::vector<std::st
   readEstimator(top.section("estimator"), cfg.run.rate_hz, &cfg.estimator);
   readFts(top.section("fts"), &cfg.fts);
   readRealtime(top.section("realtime"), &cfg.realtime);
+  readTelemetry(top.section("telemetry"), cfg.run, &cfg.telemetry);
   const YamlSection compliance = top.section("compliance");
   readCompliance(compliance, &cfg.compliance);
   readCollision(top.section("collision"), cfg.fts.enabled, cfg.run.rate_hz, &cfg.collision);

@@ -692,6 +692,7 @@ void ControlCycle::record(const DesiredState& d, const DesiredState& nominal, co
   rec.tau_detect_nm[0] = tau_detect_[0];
   rec.tau_detect_nm[1] = tau_detect_[1];
   rec.contact_level = static_cast<std::int32_t>(collision_.level());
+  for (int k = 0; k < kParams; ++k) rec.a_hat[k] = controller_.aHat()[k];
   control_log_.tryPush(rec);
 }
 

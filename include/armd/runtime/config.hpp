@@ -150,6 +150,16 @@ struct CollisionConfig {
   double gate_sensor_n = 3.0;
 };
 
+// Live telemetry for PlotJuggler (issue 21, docs/telemetry.md): one JSON object per UDP
+// datagram, sent by the logger thread from the control records (run.control_log_rate_hz),
+// paced by the records' run time t_s.
+struct TelemetrySettings {
+  bool enabled = false;
+  std::string host = "127.0.0.1";   // numeric IPv4 (or "localhost"): no name lookup
+  int port = 9870;                  // PlotJuggler's UDP server default
+  double rate_hz = 100.0;           // datagrams per second of run time; <= run.control_log_rate_hz
+};
+
 struct Config {
   std::string source_file;                 // the configuration's files, "a.yaml + b.yaml"
   std::vector<std::string> source_files;   // the same, in order
@@ -170,6 +180,7 @@ struct Config {
   CollisionConfig collision;
   bool realtime_clock = false;         // sim.clock realtime, or a hardware backend
   RealtimeSettings realtime;
+  TelemetrySettings telemetry;         // telemetry.udp
   std::string backend = "sim";
 };
 

@@ -41,6 +41,9 @@ struct ControlRecord {
   double tau_detect_nm[kJoints];
   double f_detect_n[3];
   std::int32_t contact_level;          // 0 none, 1 contact, 2 collision (latched)
+  // The adaptive estimate at this row: not a control.csv column (params.csv has it
+  // every params_log_period_s); the live telemetry's a_hat (docs/telemetry.md).
+  double a_hat[kParams];
 };
 static_assert(std::is_trivially_copyable_v<ControlRecord>);
 
