@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 namespace armd {
@@ -387,7 +388,9 @@ void readTelemetry(const YamlSection& telemetry, const RunSettings& run, Telemet
   t->port = s.integer("port", t->port, Range::between(1, 65535));
   t->rate_hz = s.number("rate_hz", t->rate_hz, Range::between(0.1, 20000.0));
   if (t->enabled && t->rate_hz > run.control_log_rate_hz) {
-    s.fail("rate_hz", "must not exceed run.control_log_rate_hz (" + std::to_string(run.control_log_rate_hz) +
+    char record_rate[32];
+    std::snprintf(record_rate, sizeof record_rate, "%g", run.control_log_rate_hz);
+    s.fail("rate_hz", std::string("must not exceed run.control_log_rate_hz (") + record_rate +
                           " Hz): the datagrams are drawn from the control records");
   }
   s.finish();

@@ -17,6 +17,7 @@ Not a pass/fail test (this 2-core VM is no RT target: its tails are noisy); it p
 numbers to judge, and exits 1 only if a run fails or telemetry did not flow.
 """
 import argparse
+import itertools
 import json
 import os
 import pathlib
@@ -65,6 +66,24 @@ class Listener:
         self.running = False
         self.thread.join()
         self.sock.close()
+
+
+def rank_test(off, on):
+    """The share of (off, on) pairs in which on is larger (ties count half: 0.5 = no shift),
+    and the exact two-sided permutation p-value of that statistic (Mann-Whitney U) over
+    every split of the pooled runs into two groups of these sizes."""
+    def share(a, b):
+        return sum(1.0 if y > x else 0.5 if y == x else 0.0 for x in a for y in b) / (len(a) * len(b))
+    observed = share(off, on)
+    pooled = off + on
+    extreme = total = 0
+    for idx in itertools.combinations(range(len(pooled)), len(off)):
+        a = [pooled[i] for i in idx]
+        b = [pooled[i] for i in range(len(pooled)) if i not in idx]
+        total += 1
+        if abs(share(a, b) - 0.5) >= abs(observed - 0.5) - 1e-12:
+            extreme += 1
+    return observed, extreme / total
 
 
 def run_once(args, out, name, telemetry):
@@ -140,17 +159,23 @@ def main():
 
     verdict = {}
     print(f"\n{'':<10} {'median off':>11} {'spread off':>17} {'median on':>10} {'spread on':>17} "
-          f"{'on - off':>9}  within noise")
+          f"{'on - off':>9}  {'P(on>off)':>9} {'p':>6}  within noise")
     for k in KEYS:
         off = [r[k] for r in rows if not r["telemetry"]]
         on = [r[k] for r in rows if r["telemetry"]]
         m_off, m_on = statistics.median(off), statistics.median(on)
         spread = max(max(off) - min(off), max(on) - min(on))
         within = abs(m_on - m_off) <= spread
+        share, p_value = rank_test(off, on)
         verdict[k] = {"median_off": m_off, "median_on": m_on, "min_off": min(off), "max_off": max(off),
-                      "min_on": min(on), "max_on": max(on), "difference": m_on - m_off, "within_noise": within}
+                      "min_on": min(on), "max_on": max(on), "difference": m_on - m_off, "within_noise": within,
+                      "share_on_greater": share, "rank_test_p": p_value}
         print(f"{k:<10} {m_off:11.1f} {f'{min(off):.1f}..{max(off):.1f}':>17} {m_on:10.1f} "
-              f"{f'{min(on):.1f}..{max(on):.1f}':>17} {m_on - m_off:+9.1f}  {'yes' if within else 'NO'}")
+              f"{f'{min(on):.1f}..{max(on):.1f}':>17} {m_on - m_off:+9.1f}  {share:9.2f} {p_value:6.3f}  "
+              f"{'yes' if within else 'NO'}")
+    print("\nwithin noise: |median(on) - median(off)| <= the larger spread across repetitions. P(on>off): the "
+          "share of\n(off, on) pairs in which on is larger (0.5 = no shift); p: its exact two-sided permutation "
+          "p-value.")
     if args.json:
         pathlib.Path(args.json).write_text(json.dumps({"rows": rows, "verdict": verdict}, indent=2) + "\n")
     flowed = all(r["sent"] > 0 and r["received"] > 0 and r["bad"] == 0 for r in rows if r["telemetry"])
