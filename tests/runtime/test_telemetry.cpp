@@ -33,10 +33,17 @@ using test::TempDir;
 // A record with every field at its longest printed form (-1.23456789e-308 is 16 characters).
 ControlRecord longestRecord() {
   ControlRecord r;
-  double* first = &r.q_d[0];
-  double* last = &r.f_detect_n[2];
-  for (double* v = first; v <= last; ++v) *v = -1.23456789e-308;
-  for (double& v : r.a_hat) v = -1.23456789e-308;
+  const double longest = -1.23456789e-308;
+  for (double* joint : {r.q_d, r.dq_d, r.ddq_d, r.q, r.dq, r.e, r.s, r.tau_cmd_nm, r.friction_hat_nm, r.command_v,
+                        r.tau_measured_nm, r.q_true, r.ddq_filtered, r.tau_residual_raw_nm, r.tau_residual_nm,
+                        r.tau_momentum_nm, r.tau_main_nm, r.q_nominal, r.tau_detect_nm}) {
+    for (int i = 0; i < kJoints; ++i) joint[i] = longest;
+  }
+  for (double* axes : {r.f_main_n, r.f_shadow_n, r.f_reference_n, r.f_sensor_n, r.f_true_n, r.deflection_m,
+                       r.f_compliance_n, r.f_detect_n}) {
+    for (int k = 0; k < 3; ++k) axes[k] = longest;
+  }
+  for (double& v : r.a_hat) v = longest;
   r.t_s = 999999999.999999;  // 31 years of run time
   r.phase = std::numeric_limits<std::int32_t>::min();
   r.adapting = std::numeric_limits<std::int32_t>::min();
