@@ -181,8 +181,10 @@ def runs(work):
           "--set", "trajectory.phases.2.duration_s=0.5", "--set", "sim.external_force.pushes=[]",
           "--set", "realtime.socket=" + os.path.join(work, "armd.sock"),
           # Only the formats are checked: no deadline stop when ctest loads the machine.
-          "--set", "realtime.hard_limit_us=5000000", "--set", "realtime.max_consecutive_misses=1000000"],
-         0, ["timing.wakeup_latency_us.p99", "memory.rss_max_mib"]),
+          "--set", "realtime.hard_limit_us=5000000", "--set", "realtime.max_consecutive_misses=1000000",
+          # The telemetry block (to the default port: whether anyone listens does not matter).
+          "--set", "telemetry.udp.enabled=true"],
+         0, ["timing.wakeup_latency_us.p99", "memory.rss_max_mib", "telemetry.udp.datagrams_sent"]),
         ("fault",
          ["--config", "config/sim_train.yaml", "--set", "trajectory.phases.1.duration_s=20",
           "--set", "sim.faults=[{type: stall, time_s: 3, duration_s: 0.03}]"],
