@@ -6,4 +6,7 @@
 add_test(NAME Report.EachKind
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_report.py $<TARGET_FILE:armd> ${PROJECT_SOURCE_DIR})
 # ~65-85 s of CPU: 82 s wall on the 2-core VM at load 4, 193 s at load 6-8 (other sessions).
-set_tests_properties(Report.EachKind PROPERTIES TIMEOUT 600)
+# RUN_SERIAL: its bursts (armd runs, matplotlib, a multi-process Chromium) take both cores,
+# and the real-time tests beside it (CliDeadline, CliRealtime, RealtimeLoop, TelemetryStream)
+# judge wake-ups on the wall clock.
+set_tests_properties(Report.EachKind PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)

@@ -578,13 +578,15 @@ TEST(CliDeadline, StallOnTheVirtualClockIsADeadlineStopWithTheStallInTheFlightRe
 }
 
 TEST(CliDeadline, StallOnTheRealTimeDaemonIsADeadlineStopWithTheStallInTheFlightRecorder) {
-  // sim_realtime.yaml's limits except a 100 ms hard limit and a 200 ms stall: this VM is not
+  // sim_realtime.yaml's limits except a 150 ms hard limit and a 300 ms stall: this VM is not
   // PREEMPT_RT, and under the sanitizer run with two tests at once a real wake-up came
   // 24.6 ms late before a 30 ms stall could (with a 20 ms limit; 2026-12-16). Its 10-minute
-  // tails reached 69 and 102 ms under load (config/sim_realtime.yaml); this run lasts 3 s.
+  // tails reached 69 and 102 ms under load (config/sim_realtime.yaml), and with a 100 ms
+  // limit a 100.3 ms stall of the VM at t = 0.02 s stopped this run once in CI's ctest
+  // (2026-12-21); this run lasts 3 s.
   TempDir sock;
   expectStallStop("config/sim_realtime.yaml",
-                  " --set realtime.hard_limit_us=100000 --set realtime.socket=" + sock / "s.sock", 0.2);
+                  " --set realtime.hard_limit_us=150000 --set realtime.socket=" + sock / "s.sock", 0.3);
 }
 
 }  // namespace
