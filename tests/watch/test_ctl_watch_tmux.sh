@@ -40,7 +40,6 @@ for screen in "$work/screen1" "$work/screen2"; do
     grep -qF "$part" "$screen" || { echo "FAIL: '$part' not on $(basename "$screen")"; fail=1; }
   done
 done
-field() { grep -m1 "$1" "$2" | sed "s/^ *//"; }  # a screen line, to compare the two screens
 for what in "t [0-9.]* s" "tracking error e" "over [0-9]* cycles"; do
   a=$(grep -o -m1 "$what.*" "$work/screen1" || true)
   b=$(grep -o -m1 "$what.*" "$work/screen2" || true)
