@@ -59,6 +59,7 @@ add_library(armd_runtime STATIC
   src/runtime/yaml_reader.cpp
   src/runtime/learned_params.cpp
   src/runtime/control_cycle.cpp
+  src/runtime/mode_machine.cpp
   src/runtime/outputs.cpp
   src/runtime/timing_histogram.cpp
   src/runtime/plan_report.cpp

@@ -41,6 +41,8 @@ add_executable(armd_runtime_tests
   runtime/test_inputs.cpp
   runtime/test_outputs.cpp
   runtime/test_collision.cpp
+  runtime/test_mode_machine.cpp
+  runtime/test_arm_modes.cpp
   runtime/test_watch.cpp
   runtime/test_telemetry.cpp
   scoring/test_cycle_scoring.cpp

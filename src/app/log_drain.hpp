@@ -30,7 +30,7 @@ struct LogQueues {
   SpscQueue<ComplianceRecord> compliance{1 << 12};
   SpscQueue<CollisionEvent> collisions{256};  // one log line each (summary.json lists them too)
   SpscQueue<CycleScoreRecord> scores{1 << 15};      // every cycle: about 10 s at 3 kHz
-  SpscQueue<ParamsRecord> score_models{16};   // the frozen model, one per validation phase
+  SpscQueue<ParamsRecord> score_models{kMaxPhases};  // the frozen model, one per validation phase: never full
 
   std::uint64_t dropped() const {
     return control.dropped() + params.dropped() + estimates.dropped() + compliance.dropped() + scores.dropped();

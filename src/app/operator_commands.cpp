@@ -5,7 +5,6 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
-#include "armd/core/trajectory.hpp"
 
 namespace armd {
 
@@ -25,6 +24,7 @@ std::string statusJson(const Config& cfg, const LiveStatus& live) {
   j["phase_name"] = named ? cfg.phase_names[static_cast<std::size_t>(s.phase)] : std::string();
   j["override"] = s.override_active != 0;
   j["mode"] = s.test_mode ? "test" : "train";
+  j["arm_mode"] = armModeName(static_cast<ArmMode>(s.mode));
   j["adapting"] = s.adapting != 0;
   j["q_rad"] = {s.q[0], s.q[1]};
   j["e_rad"] = {s.e[0], s.e[1]};
@@ -58,44 +58,25 @@ std::string statusJson(const Config& cfg, const LiveStatus& live) {
 }
 
 
-std::string handleOperatorCommand(const std::string& line, const Config& cfg, const ControlCycle& cycle,
-                                  SpscQueue<OperatorCommand>& commands, const LiveStatus& live) {
+std::string handleOperatorCommand(const std::string& line, const Config& cfg, const SendCommand& send,
+                                  const LiveStatus& live) {
   static const char* kHelp = "commands: status watch hold retrain estimate save-params recover stop";
   if (line.empty() || line.size() > 64 ||
       std::any_of(line.begin(), line.end(), [](char c) { return !std::isprint(static_cast<unsigned char>(c)); })) {
     return std::string("error: malformed request; ") + kHelp;
   }
   if (line == "status") return "ok status " + statusJson(cfg, live);
-  const StatusRecord& status = live.latest;
-  const bool have_status = live.have_status;
   OperatorCommand c = OperatorCommand::kNone;
-  if (line == "hold") c = OperatorCommand::kHold;
-  else if (line == "retrain") c = OperatorCommand::kRetrain;
-  else if (line == "estimate") c = OperatorCommand::kEstimate;
-  else if (line == "save-params") c = OperatorCommand::kSaveParams;
-  else if (line == "stop") c = OperatorCommand::kStop;
-  else if (line == "recover") c = OperatorCommand::kRecover;
-  else return "error: unknown command '" + line + "'; " + kHelp;
-  if (c != OperatorCommand::kStop && !have_status) return "error: not running yet, try again";
-  const bool latched = status.contact_level == static_cast<std::int32_t>(ContactLevel::kCollision) ||
-                       status.reaction != 0;
-  if (c == OperatorCommand::kRecover && !latched) return "error: recover: no collision to recover from";
-  if ((c == OperatorCommand::kRetrain || c == OperatorCommand::kHold) && latched) {
-    return "error: " + line + ": a collision is latched; recover first (armd ctl recover)";
+  for (OperatorCommand known : {OperatorCommand::kHold, OperatorCommand::kRetrain, OperatorCommand::kEstimate,
+                                OperatorCommand::kSaveParams, OperatorCommand::kStop, OperatorCommand::kRecover}) {
+    if (line == operatorCommandName(known)) c = known;
   }
-  if (c == OperatorCommand::kRetrain) {
-    bool has_training = false;
-    for (int i = 0; i < cfg.plan.count; ++i)
-      has_training = has_training || (cfg.plan.phases[i].adapts() && cfg.plan.phases[i].type == PhaseType::kSinusoids);
-    if (!has_training) return "error: retrain: the configuration has no training phase";
-    const Vec2 rest = brakeEndPosition(Vec2(status.q_nominal[0], status.q_nominal[1]),
-                                       Vec2(status.dq_nominal[0], status.dq_nominal[1]), cfg.safety.brake_decel_rad_s2);
-    if (!cycle.retrainFits(rest)) {
-      return "error: retrain: the training trajectory from the current pose would cross a soft limit; move first";
-    }
-  }
-  if (!commands.tryPush(c)) return "error: busy, try again";
-  return "ok " + line;
+  if (c == OperatorCommand::kNone) return "error: unknown command '" + line + "'; " + kHelp;
+  const std::optional<CommandReply> reply = send(c);
+  if (!reply) return "error: " + line + ": no verdict from the control thread in time (busy, or the run is ending); see status";
+  const std::string mode = armModeName(reply->mode);
+  if (!reply->admitted) return "error: " + line + ": " + reply->reason + " (mode " + mode + ")";
+  return "ok " + line + ": " + reply->reason + " (mode " + mode + ")";
 }
 
 }  // namespace armd

@@ -2,10 +2,12 @@
 // reply line out. Runs in the supervisor, never in the control thread.
 #pragma once
 
+#include <functional>
+#include <optional>
 #include <string>
 
 #include "armd/runtime/config.hpp"
-#include "armd/runtime/control_cycle.hpp"
+#include "armd/runtime/mode_machine.hpp"
 #include "armd/runtime/latency_bins.hpp"
 #include "armd/runtime/records.hpp"
 #include "armd/runtime/spsc_queue.hpp"
@@ -45,7 +47,15 @@ struct LiveStatus {
 // The status as one JSON object (one line), as `status` and the watch stream send it.
 std::string statusJson(const Config& cfg, const LiveStatus& live);
 
-std::string handleOperatorCommand(const std::string& line, const Config& cfg, const ControlCycle& cycle,
-                                  SpscQueue<OperatorCommand>& commands, const LiveStatus& live);
+// Sends one command to the control thread and waits, bounded, for the mode machine's
+// verdict (RealtimeRun's; nothing when no reply came in time or the run is ending).
+using SendCommand = std::function<std::optional<CommandReply>(OperatorCommand)>;
+
+// Answers `line` (status, hold, retrain, estimate, save-params, stop, recover). `status`
+// reports the supervisor's LiveStatus; every other command goes to the control thread,
+// whose mode machine admits or refuses it (mode_machine.hpp): the reply is its verdict and
+// reason, never a guess from a status record that may be 100 ms old.
+std::string handleOperatorCommand(const std::string& line, const Config& cfg, const SendCommand& send,
+                                  const LiveStatus& live);
 
 }  // namespace armd

@@ -115,7 +115,24 @@ RealtimeRun::RealtimeRun(const Config& cfg, ControlCycle& cycle, LogDrain& logs,
       cycle_(cycle),
       logs_(logs),
       server_(server),
-      loop_(cfg.realtime, cfg.run.rate_hz, cycle, commands_, status_) {}
+      loop_(cfg.realtime, cfg.run.rate_hz, cycle, commands_, replies_, status_) {}
+
+std::optional<CommandReply> RealtimeRun::sendCommand(OperatorCommand command) {
+  const CommandRequest request{next_sequence_++, command};
+  if (!commands_.tryPush(request)) return std::nullopt;
+  // The control thread answers within a cycle or two; a stalled one is the deadline
+  // policy's, and a signal ends the wait at once.
+  const double give_up = steadyS() + 0.1;
+  for (;;) {
+    const bool ended = loop_.finished();  // before the pop: a last reply (stop's) is seen after it
+    CommandReply reply;
+    while (replies_.tryPop(reply)) {
+      if (reply.sequence == request.sequence) return reply;  // older ones were answered late: dropped
+    }
+    if (ended || pendingSignal() != 0 || steadyS() >= give_up) return std::nullopt;
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+}
 
 RunOutcome RealtimeRun::run(const std::string& log_dir) {
   const RealtimeSettings& rt = cfg_.realtime;
@@ -179,7 +196,8 @@ RunOutcome RealtimeRun::run(const std::string& log_dir) {
         const bool save = line == "save-params";
         if (save && !logs_.tryRequestSave()) return std::string("error: busy, the previous save-params is not written yet; try again");
         live.save = saveReport(logs_);
-        std::string reply = handleOperatorCommand(line, cfg_, cycle_, commands_, live);
+        std::string reply =
+            handleOperatorCommand(line, cfg_, [this](OperatorCommand c) { return sendCommand(c); }, live);
         if (save && reply.rfind("ok", 0) != 0) logs_.cancelSaveRequest();
         if (save && reply.rfind("ok", 0) == 0) reply = awaitSave(logs_, logs_.saveRequests());
         return reply;

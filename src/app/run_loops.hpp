@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <optional>
 
 #include "armd/runtime/command_server.hpp"
 #include "armd/runtime/config.hpp"
@@ -74,7 +75,12 @@ class RealtimeRun {
   ControlCycle& cycle_;
   LogDrain& logs_;
   CommandServer& server_;
-  SpscQueue<OperatorCommand> commands_{64};  // declared before the loop: they outlive its thread
+  // One command to the control thread and its verdict back (handleOperatorCommand).
+  std::optional<CommandReply> sendCommand(OperatorCommand command);
+
+  SpscQueue<CommandRequest> commands_{64};  // declared before the loop: they outlive its thread
+  SpscQueue<CommandReply> replies_{64};
+  std::uint32_t next_sequence_ = 1;
   SpscQueue<StatusRecord> status_{256};
   RealtimeLoop loop_;
   RssTracker rss_;

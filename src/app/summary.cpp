@@ -318,6 +318,12 @@ nlohmann::ordered_json collisionJson(const RunSummaryInputs& in) {
   j["events"] = events;
   j["events_not_listed"] = st.collision_events_dropped;
   j["recoveries"] = st.recoveries;
+  // The collision.comply bound that ended a comply reaction (braked to rest, held, latched).
+  if (*st.comply_end_reason != '\0') {
+    j["comply_ended"] = {{"bound", st.comply_end_reason}, {"t_s", st.comply_end_t_s}};
+  } else {
+    j["comply_ended"] = nullptr;
+  }
   // The largest true contact force of the run (simulation; null on the rig).
   j["true_force_peak_n"] = in.truth != nullptr ? sc.true_force_peak_n : nan;
   j["adaptation_gated_cycles"] = st.gated_cycles;

@@ -511,6 +511,8 @@ void readCollision(const YamlSection& s, bool fts_enabled, double rate_hz, Colli
   rt.finish();
   const YamlSection cp = s.section("comply");
   c->comply_damping_nm_s_rad = cp.number("damping_nm_s_rad", c->comply_damping_nm_s_rad, Range::between(0.0, 1e3));
+  c->comply_max_drift_rad = cp.number("max_drift_rad", c->comply_max_drift_rad, Range{0.0, 3.2, true});
+  c->comply_max_time_s = cp.number("max_time_s", c->comply_max_time_s, Range{0.0, 3600.0, true});
   cp.finish();
   const YamlSection g = s.section("adaptation_gate");
   const std::string src = g.choice("source", "estimate", {"off", "estimate", "sensor"});

@@ -56,11 +56,7 @@ bool ControlCycle::configure(std::string* error) {
       std::ceil(config_.safety.max_saturated_fraction * static_cast<double>(window_cycles)));
   for (SaturationMonitor& m : saturation_) m.configure(max_saturated_cycles_, window_cycles, max_window_cycles);
   compliance_every_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(rate / 100.0)));
-  training_phase_ = -1;
-  for (int i = 0; i < config_.plan.count && training_phase_ < 0; ++i) {
-    const PhaseSpec& p = config_.plan.phases[i];
-    if (p.adapts() && p.type == PhaseType::kSinusoids) training_phase_ = i;
-  }
+  training_phase_ = planTrainingPhase(config_.plan);
   if (training_phase_ >= 0) {  // the excursion of the training phase about its start
     PhaseSpec p = config_.plan.phases[training_phase_];
     p.origin_rad.setZero();
@@ -104,9 +100,8 @@ void ControlCycle::start() noexcept {
   first_sample_ = true;
   last_nominal_ = DesiredState{};
   last_nominal_.q = config_.arm.home_position_rad;
-  force_test_mode_ = false;
+  modes_.reset();
   validation_phase_ = -1;
-  stop_requested_ = false;
   t_s_ = 0.0;
   estimator_.reset(config_.arm.home_position_rad);
   trajectory_.start(0.0, config_.arm.home_position_rad);
@@ -117,8 +112,6 @@ void ControlCycle::start() noexcept {
   collision_.reset();
   tau_detect_.setZero();
   f_detect_.setZero();
-  reacting_ = CollisionReaction::kNone;
-  complying_ = false;
   gated_ = false;
   gate_last_contact_s_ = -1e300;
   path_head_ = path_count_ = 0;
@@ -137,6 +130,7 @@ CycleStatus ControlCycle::fault(std::uint32_t flag, int joint, const char* what,
   stats_.fault_joint = joint;
   stats_.fault_what = what;
   stats_.fault_errno = err;
+  modes_.fault();
   safeStop();
   return status;
 }
@@ -304,11 +298,13 @@ CycleStatus ControlCycle::estimateState(CycleFrame* f) noexcept {
 CycleStatus ControlCycle::followPlan(CycleFrame* f) noexcept {
   f->traj = trajectory_.sample(t_s_);
   const bool timed_out = (config_.run.max_duration_s > 0.0 && t_s_ >= config_.run.max_duration_s) ||
-                         (!config_.realtime_clock && reacting_ != CollisionReaction::kNone && t_s_ >= planned_end_s_);
-  if (f->traj.phase == -1 || stop_requested_ || timed_out) {
+                         (!config_.realtime_clock && modes_.reactionHolds() && t_s_ >= planned_end_s_);
+  if (f->traj.phase == -1 || modes_.stopRequested() || timed_out) {
+    modes_.finished();
     safeStop();
     return CycleStatus::kFinished;
   }
+  followModes(f->traj);
   return CycleStatus::kRunning;
 }
 
@@ -322,12 +318,13 @@ CycleStatus ControlCycle::estimateForces(CycleFrame* f) noexcept {
     return fault(kFaultEstimate, -1, "force estimate is not finite", 0, CycleStatus::kSafetyStop);
   }
   if (detectCollision(*f, f->traj.desired)) f->traj = trajectory_.sample(t_s_);  // the reaction's motion
+  if (modes_.complying()) checkComplyBounds();
   phase_ = f->traj.phase;
   const PhaseSpec& phase = *f->traj.spec;
-  const bool adapts = phase.adapts() && !force_test_mode_;
+  const bool adapts = phase.adapts() && modes_.followsPhaseMode();
   f->adapting = adapts && !gated_;  // frozen while a contact is detected (issue 19)
   if (adapts && gated_) ++stats_.gated_cycles;
-  f->mode = force_test_mode_ ? ControlMode::kTest : phase.mode;
+  f->mode = modes_.followsPhaseMode() ? phase.mode : ControlMode::kTest;
   if (!trajectory_.overrideActive() && stats_.cycles % path_every_ == 0) {  // for a retreat
     path_[path_head_] = f->traj.desired.q;
     path_head_ = (path_head_ + 1) % kPathHistory;
@@ -371,11 +368,11 @@ void ControlCycle::control(CycleFrame* f) noexcept {
   state.q = estimator_.q();
   state.dq = estimator_.dq();
   state.dt_s = f->dt;
-  if (complying_) {  // collision.reaction comply: no position loop, the arm is where it is
+  if (modes_.complying()) {  // collision.reaction comply: no position loop, the arm is where it is
     f->desired = DesiredState{};
     f->desired.q = state.q;
   }
-  f->out = complying_ ? complyOutput(state) : controller_.update(state, f->angles, f->desired, f->mode, f->adapting);
+  f->out = modes_.complying() ? complyOutput(state) : controller_.update(state, f->angles, f->desired, f->mode, f->adapting);
   // The dither (controller.dither) serves the estimators in a planned test hold: never in
   // training, in an operator hold or retrain (an override), or without an estimator.
   const DitherSettings& dither = config_.controller.dither;
@@ -489,13 +486,14 @@ void ControlCycle::recordCycle(const CycleFrame& f) noexcept {
   ++stats_.tracking_samples;
   if (f.adapting) ++stats_.adapting_cycles;
   const PhaseSpec& phase = *f.traj.spec;
-  if (phase.validate && phase_ >= 0 && phase_ < kMaxPhases && !force_test_mode_ && !trajectory_.overrideActive()) {
+  if (phase.validate && phase_ >= 0 && phase_ < kMaxPhases && modes_.onPlan() && !trajectory_.overrideActive()) {
     // The frozen model is scored along the nominal on the logger side (CycleScorer).
     if (validation_phase_ != phase_) {
       validation_phase_ = phase_;
       if (score_models_) {
-        score_models_->tryPush(paramsSnapshot());  // a drop is seen by the scorer (an empty queue)
-        score_.validation_model_pushed = 1;
+        ParamsRecord model = paramsSnapshot();
+        model.validation_phase = phase_;
+        score_models_->tryPush(model);  // never full: one per validation phase (kMaxPhases), see setScoreLog
       }
     }
     score_.validation_phase = phase_;
@@ -626,15 +624,39 @@ void ControlCycle::react(CollisionReaction reaction) noexcept {
       break;
     }
     case CollisionReaction::kComply:
-      complying_ = true;
+      comply_start_q_ = from.q;
+      comply_start_s_ = t_s_;
       from.dq.setZero();
       trajectory_.startOverride(t_s_, from, decel, nullptr);  // the nominal rests; the output ignores it
       break;
     case CollisionReaction::kNone:
       return;
   }
-  force_test_mode_ = true;  // adaptation off until retrain
-  reacting_ = reaction;
+  modes_.collision(reaction);  // adaptation off until retrain
+}
+
+// collision.comply's bounds: its tracking error is zero by construction, so the tracking
+// stop cannot see an arm that sinks under a model error. Beyond max_drift_rad from where
+// it began, or after max_time_s, the comply reaction ends as a stop reaction does: the
+// measured motion braked to rest, then held there, latched until recover.
+void ControlCycle::checkComplyBounds() noexcept {
+  const CollisionConfig& cc = config_.collision;
+  const double drift_rad = (estimator_.q() - comply_start_q_).cwiseAbs().maxCoeff();
+  const char* why = drift_rad > cc.comply_max_drift_rad ? "collision.comply.max_drift_rad"
+                    : t_s_ - comply_start_s_ > cc.comply_max_time_s ? "collision.comply.max_time_s"
+                                                                     : nullptr;
+  if (why == nullptr) return;
+  modes_.complyLimit(why);
+  stats_.comply_end_reason = why;
+  stats_.comply_end_t_s = t_s_;
+  brakeMeasuredToHold();
+}
+
+void ControlCycle::brakeMeasuredToHold() noexcept {
+  DesiredState from;
+  from.q = estimator_.q();
+  from.dq = estimator_.dq();
+  trajectory_.startOverride(t_s_, from, config_.safety.brake_decel_rad_s2, nullptr);
 }
 
 ControlOutput ControlCycle::complyOutput(const JointState& state) const noexcept {
@@ -707,53 +729,46 @@ bool ControlCycle::retrainFits(const Vec2& start) const noexcept {
   return true;
 }
 
-bool ControlCycle::applyCommand(OperatorCommand command) noexcept {
-  if (stats_.cycles == 0 && command != OperatorCommand::kStop) return false;  // nothing to act on yet
+CommandVerdict ControlCycle::applyCommand(OperatorCommand command) noexcept {
   const double decel = config_.safety.brake_decel_rad_s2;
-  switch (command) {
-    case OperatorCommand::kHold:
-      if (complying_) return false;  // recover first
-      // Brake the nominal to rest (bounded deceleration, no jump), then hold there.
+  CommandContext context;
+  context.plan_trains = training_phase_ >= 0;
+  context.retrain_fits = retrainFits(brakeEndPosition(last_nominal_.q, last_nominal_.dq, decel));
+  const CommandVerdict verdict = modes_.command(command, context);
+  if (!verdict.admitted) return verdict;
+  switch (verdict.action) {
+    case ModeAction::kBrakeToHold:  // bounded deceleration, no jump, then hold there
       trajectory_.startOverride(t_s_, last_nominal_, decel, nullptr);
-      force_test_mode_ = true;
-      return true;
-    case OperatorCommand::kRetrain: {
-      if (collision_.latched() || complying_) return false;  // recover first
-      const Vec2 rest = brakeEndPosition(last_nominal_.q, last_nominal_.dq, decel);
-      if (!retrainFits(rest)) return false;
+      break;
+    case ModeAction::kStartRetrain: {
       PhaseSpec train = config_.plan.phases[training_phase_];
       train.has_origin = false;  // from where the brake stops
       trajectory_.startOverride(t_s_, last_nominal_, decel, &train);
-      force_test_mode_ = false;
-      return true;
+      break;
     }
-    case OperatorCommand::kEstimate:
-      force_test_mode_ = true;
-      return true;
-    case OperatorCommand::kSaveParams:
+    case ModeAction::kSaveParams:
       recordParams(true);
-      return true;
-    case OperatorCommand::kStop:
-      stop_requested_ = true;
-      return true;
-    case OperatorCommand::kRecover: {
-      if (!collision_.latched() && reacting_ == CollisionReaction::kNone) return false;  // nothing to recover
+      break;
+    case ModeAction::kRecoverFromComply:  // from the model-only torque back to a position hold
+      brakeMeasuredToHold();
+      [[fallthrough]];
+    case ModeAction::kRecover:
       collision_.recover();
       ++stats_.recoveries;
-      if (complying_) {  // from gravity compensation back to a position hold where the arm is
-        complying_ = false;
-        DesiredState from;
-        from.q = estimator_.q();
-        from.dq = estimator_.dq();
-        trajectory_.startOverride(t_s_, from, decel, nullptr);
-      }
-      reacting_ = CollisionReaction::kNone;
-      return true;
-    }
-    case OperatorCommand::kNone:
+      break;
+    case ModeAction::kEndRun:  // followPlan ends the run at the next step
+    case ModeAction::kNone:
       break;
   }
-  return false;
+  return verdict;
+}
+
+// The mode follows what the cycle saw: the plan's phase, an override at rest, detection
+// armed again.
+void ControlCycle::followModes(const TrajectorySample& traj) noexcept {
+  if (traj.phase >= 0) modes_.followPlan(*traj.spec);
+  if (traj.phase == kOverridePhase && traj.spec->type == PhaseType::kHold) modes_.overrideAtRest();
+  if (collision_.armed()) modes_.detectionArmed();
 }
 
 void ControlCycle::fillStatus(StatusRecord* s) const noexcept {
@@ -778,7 +793,8 @@ void ControlCycle::fillStatus(StatusRecord* s) const noexcept {
   s->cycles = stats_.cycles;
   s->contact_level = static_cast<std::int32_t>(collision_.level());
   s->collision_armed = config_.collision.detection.enabled && collision_.armed() ? 1 : 0;
-  s->reaction = static_cast<std::int32_t>(reacting_);
+  s->reaction = static_cast<std::int32_t>(modes_.reaction());
+  s->mode = static_cast<std::int32_t>(modes_.mode());
   s->adaptation_gated = gated_ ? 1 : 0;
   s->collisions = stats_.collisions;
   s->contacts = stats_.contacts;
@@ -787,6 +803,7 @@ void ControlCycle::fillStatus(StatusRecord* s) const noexcept {
 ParamsRecord ControlCycle::paramsSnapshot() const noexcept {
   ParamsRecord rec;
   rec.save_request = 0;
+  rec.validation_phase = -1;
   rec.t_s = t_s_;
   for (int k = 0; k < kParams; ++k) rec.a_hat[k] = controller_.aHat()[k];
   for (int i = 0; i < kJoints; ++i) {

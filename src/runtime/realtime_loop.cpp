@@ -123,11 +123,13 @@ std::string lockAllMemory() {
 }
 
 RealtimeLoop::RealtimeLoop(const RealtimeSettings& settings, double rate_hz, ControlCycle& cycle,
-                           SpscQueue<OperatorCommand>& commands, SpscQueue<StatusRecord>& status)
+                           SpscQueue<CommandRequest>& commands, SpscQueue<CommandReply>& replies,
+                           SpscQueue<StatusRecord>& status)
     : settings_(settings),
       period_ns_(1e9 / rate_hz),
       cycle_(cycle),
       commands_(commands),
+      replies_(replies),
       status_(status),
       signal_stack_(kSignalStackBytes) {}
 
@@ -218,8 +220,12 @@ void RealtimeLoop::run() noexcept {
     clock_gettime(CLOCK_MONOTONIC, &woke);
     const double latency_us = diffNs(woke, next) / 1000.0;
 
-    OperatorCommand command;
-    while (commands_.tryPop(command)) cycle_.applyCommand(command);
+    CommandRequest request;
+    while (commands_.tryPop(request)) {
+      const CommandVerdict verdict = cycle_.applyCommand(request.command);
+      replies_.tryPush(CommandReply{request.sequence, request.command, verdict.admitted ? 1 : 0, cycle_.mode(),
+                                    verdict.reason});
+    }
     status = cycle_.step();
 
     timespec done;

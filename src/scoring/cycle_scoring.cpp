@@ -24,7 +24,8 @@ bool CycleScorer::configure(const Config& config, std::string* error) {
     return false;
   }
   scores_ = CycleScores{};
-  have_model_ = false;
+  model_phase_ = -1;
+  missing_phase_ = -1;
   validation_phase_ = -1;
   truth_contact_ = false;
   truth_onset_s_ = 0.0;
@@ -33,22 +34,29 @@ bool CycleScorer::configure(const Config& config, std::string* error) {
 
 void CycleScorer::add(const CycleScoreRecord& r, SpscQueue<ParamsRecord>& models) noexcept {
   ++scores_.records;
-  if (r.validation_model_pushed) {
-    ParamsRecord p;
-    have_model_ = models.tryPop(p);
-    if (have_model_) {
-      model_.setAHat(Eigen::Map<const Vec9>(p.a_hat));
-      for (int i = 0; i < kJoints; ++i) {
-        for (int n = 0; n < model_.rbf(i).nodeCount(); ++n) model_.rbf(i).setCoefficient(n, p.rbf[i][n]);
-        model_.hinge(i).set(p.hinge[i][0], p.hinge[i][1]);
-      }
-    } else {
-      scores_.validation_model_missing = true;
-    }
-  }
-  if (r.validation_phase >= 0 && have_model_) addValidation(r);
+  const int phase = r.validation_phase;
+  if (phase >= 0 && phase != model_phase_ && phase != missing_phase_) takeModel(phase, models);
+  if (phase >= 0 && phase == model_phase_) addValidation(r);
   addTruth(r);
   addDetection(r);
+}
+
+// The frozen model of validation phase `phase`, by its tag: a model whose phase's records
+// were all dropped is passed over, never scored against another phase.
+void CycleScorer::takeModel(int phase, SpscQueue<ParamsRecord>& models) noexcept {
+  ParamsRecord p;
+  while (models.tryPop(p)) {
+    if (p.validation_phase != phase) continue;
+    model_.setAHat(Eigen::Map<const Vec9>(p.a_hat));
+    for (int i = 0; i < kJoints; ++i) {
+      for (int n = 0; n < model_.rbf(i).nodeCount(); ++n) model_.rbf(i).setCoefficient(n, p.rbf[i][n]);
+      model_.hinge(i).set(p.hinge[i][0], p.hinge[i][1]);
+    }
+    model_phase_ = phase;
+    return;
+  }
+  scores_.validation_model_missing = true;
+  missing_phase_ = phase;
 }
 
 void CycleScorer::addValidation(const CycleScoreRecord& r) noexcept {

@@ -388,16 +388,21 @@ TEST(CliRealtime, OperatorCommandsOnARunningDaemon) {
   EXPECT_EQ(st.st_mode & 0777, 0660u);
   const std::string first = ctl(sock, "status");
   EXPECT_NE(first.find("\"mode\":\"train\""), std::string::npos) << first;
-  EXPECT_EQ(ctl(sock, "hold"), "ok hold\n");
+  EXPECT_NE(first.find("\"arm_mode\":\"plan_"), std::string::npos) << first;
+  // Each reply is the control thread's mode machine's verdict, with its reason and the mode after it.
+  EXPECT_EQ(ctl(sock, "hold"), "ok hold: braking to rest, then holding; adaptation off (mode hold)\n");
+  EXPECT_EQ(ctl(sock, "hold"), "error: hold: already holding (mode hold)\n");
+  EXPECT_EQ(ctl(sock, "recover"), "error: recover: no collision to recover from (mode hold)\n");
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const std::string held = ctl(sock, "status");
   EXPECT_NE(held.find("\"override\":true"), std::string::npos) << held;
   EXPECT_NE(held.find("\"mode\":\"test\""), std::string::npos) << held;
-  EXPECT_EQ(ctl(sock, "retrain"), "ok retrain\n");
+  EXPECT_NE(held.find("\"arm_mode\":\"hold\""), std::string::npos) << held;
+  EXPECT_EQ(ctl(sock, "retrain").rfind("ok retrain: ", 0), 0u);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const std::string training = ctl(sock, "status");
   EXPECT_NE(training.find("\"adapting\":true"), std::string::npos) << training;
-  EXPECT_EQ(ctl(sock, "estimate"), "ok estimate\n");
+  EXPECT_EQ(ctl(sock, "estimate").rfind("ok estimate: ", 0), 0u);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   EXPECT_NE(ctl(sock, "status").find("\"adapting\":false"), std::string::npos);
   const auto bad = runArmdBinary("ctl --socket " + sock + " 'launch missiles'");
@@ -419,7 +424,7 @@ TEST(CliRealtime, OperatorCommandsOnARunningDaemon) {
     }
     EXPECT_EQ(waitExit(child), 0) << "an unprivileged user could use the socket";
   }
-  EXPECT_EQ(ctl(sock, "stop"), "ok stop\n");
+  EXPECT_EQ(ctl(sock, "stop"), "ok stop: ending the run at the next cycle (mode stopped)\n");
   EXPECT_EQ(waitExit(pid), 0) << readFile(dir / "out.txt");
   const YAML::Node s = summaryOf(dir / "run");
   EXPECT_EQ(s["exit_reason"].as<std::string>(), "operator_stop");

@@ -122,7 +122,7 @@ TEST(ControlCycle, CollisionReactionsAndRecoverAllocateNothing) {
       {
         test::CountingScope scope;
         ASSERT_EQ(cycle.step(), CycleStatus::kRunning) << reaction << ": " << cycle.stats().fault_what;
-        if (!recovered && hal.timeS() > 64.0) recovered = cycle.applyCommand(OperatorCommand::kRecover);
+        if (!recovered && hal.timeS() > 64.0) recovered = cycle.applyCommand(OperatorCommand::kRecover).admitted;
       }
       ControlRecord r;
       while (control_queue.tryPop(r)) {

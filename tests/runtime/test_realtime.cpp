@@ -42,7 +42,8 @@ TEST(RealtimeLoop, TenThousandCyclesWithoutAllocationOrPageFaults) {
   SpscQueue<ControlRecord> control_queue(1 << 14);
   SpscQueue<ParamsRecord> params_queue(64);
   SpscQueue<EstimateRecord> estimate_queue(1 << 14);
-  SpscQueue<OperatorCommand> commands(16);
+  SpscQueue<CommandRequest> commands(16);
+  SpscQueue<CommandReply> replies(16);
   SpscQueue<StatusRecord> status(256);
   ControlCycle cycle(loaded.config, hal, control_queue, params_queue);
   cycle.setEstimateLog(&estimate_queue);
@@ -50,7 +51,7 @@ TEST(RealtimeLoop, TenThousandCyclesWithoutAllocationOrPageFaults) {
   ASSERT_TRUE(cycle.configure(&error)) << error;
   cycle.start();
   const std::string lock = lockAllMemory();
-  RealtimeLoop loop(loaded.config.realtime, loaded.config.run.rate_hz, cycle, commands, status);
+  RealtimeLoop loop(loaded.config.realtime, loaded.config.run.rate_hz, cycle, commands, replies, status);
   loop.setThreadHook(&countOnControlThread);
   std::vector<std::string> warnings;
   ASSERT_TRUE(loop.start(&error, &warnings)) << error;
@@ -71,8 +72,8 @@ TEST(RealtimeLoop, TenThousandCyclesWithoutAllocationOrPageFaults) {
     while (status.tryPop(s)) {
       tally.add(s.wakeup_bins, s.wakeup_window_max_us);
       if (!commanded && s.t_s > 2.0) {
-        commands.tryPush(OperatorCommand::kHold);
-        commands.tryPush(OperatorCommand::kSaveParams);
+        commands.tryPush(CommandRequest{1, OperatorCommand::kHold});
+        commands.tryPush(CommandRequest{2, OperatorCommand::kSaveParams});
         commanded = true;
       }
     }
@@ -84,6 +85,15 @@ TEST(RealtimeLoop, TenThousandCyclesWithoutAllocationOrPageFaults) {
   EXPECT_GE(result.cycles, 10000u);
   EXPECT_GT(rows, 3000u);
   EXPECT_TRUE(commanded);
+  // Each command's verdict came back from the control thread, in order: both admitted.
+  CommandReply reply;
+  ASSERT_TRUE(replies.tryPop(reply));
+  EXPECT_EQ(reply.sequence, 1u);
+  EXPECT_EQ(reply.admitted, 1) << reply.reason;
+  ASSERT_TRUE(replies.tryPop(reply));
+  EXPECT_EQ(reply.sequence, 2u);
+  EXPECT_EQ(reply.admitted, 1) << reply.reason;
+  EXPECT_EQ(reply.mode, ArmMode::kHold);
   EXPECT_EQ(g_allocations.load(), 0u) << "heap allocations on the control thread after warm-up";
   EXPECT_EQ(control_queue.dropped(), 0u);
   EXPECT_EQ(loop.wakeupLatencyUs().count(), result.cycles);
@@ -120,13 +130,14 @@ StallRun runWithFault(const std::string& fault) {
   sim::SimBackend hal(sim::readSimSettings(simSection(loaded), loaded.config));
   SpscQueue<ControlRecord> control_queue(1 << 14);
   SpscQueue<ParamsRecord> params_queue(64);
-  SpscQueue<OperatorCommand> commands(16);
+  SpscQueue<CommandRequest> commands(16);
+  SpscQueue<CommandReply> replies(16);
   SpscQueue<StatusRecord> status(256);
   ControlCycle cycle(loaded.config, hal, control_queue, params_queue);
   std::string error;
   EXPECT_TRUE(cycle.configure(&error)) << error;
   cycle.start();
-  RealtimeLoop loop(loaded.config.realtime, loaded.config.run.rate_hz, cycle, commands, status);
+  RealtimeLoop loop(loaded.config.realtime, loaded.config.run.rate_hz, cycle, commands, replies, status);
   std::vector<std::string> warnings;
   EXPECT_TRUE(loop.start(&error, &warnings)) << error;
   while (!loop.finished()) {

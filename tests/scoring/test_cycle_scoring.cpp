@@ -26,8 +26,9 @@ CycleScoreRecord emptyRecord(double t_s) {
   return r;
 }
 
-ParamsRecord modelOf(const Vec9& a) {
+ParamsRecord modelOf(const Vec9& a, int validation_phase = 3) {
   ParamsRecord p{};
+  p.validation_phase = validation_phase;
   for (int k = 0; k < kParams; ++k) p.a_hat[k] = a[k];
   return p;
 }
@@ -53,7 +54,6 @@ TEST(CycleScorer, ValidationScoresTheCommandAgainstTheFrozenModel) {
       const double t = k / 3000.0;
       CycleScoreRecord r = emptyRecord(t);
       r.validation_phase = phase;
-      r.validation_model_pushed = k == 0 ? 1 : 0;
       DesiredState d;
       d.q = Vec2(-1.1 + 0.5 * std::sin(t), -3.1 + 0.4 * std::cos(0.7 * t));
       d.dq = Vec2(0.5 * std::cos(t), -0.28 * std::sin(0.7 * t));
@@ -90,10 +90,45 @@ TEST(CycleScorer, AValidationPhaseWithoutItsModelIsNotScored) {
   SpscQueue<ParamsRecord> models(4);  // empty: the push was dropped
   CycleScoreRecord r = emptyRecord(1.0);
   r.validation_phase = 2;
-  r.validation_model_pushed = 1;
   scorer.add(r, models);
   EXPECT_TRUE(scorer.scores().validation_model_missing);
   EXPECT_EQ(scorer.scores().validation_samples[2], 0u);
+}
+
+// Records dropped (issue 27): the phase-1 validation's records all lost, and the first
+// records of phase 4 too. Phase 4 is still scored against its own model, never phase 1's.
+TEST(CycleScorer, DroppedRecordsNeverLeaveAStaleValidationModel) {
+  const Config cfg = scoringConfig();
+  CycleScorer scorer;
+  std::string error;
+  ASSERT_TRUE(scorer.configure(cfg, &error)) << error;
+  SpscQueue<ParamsRecord> models(kMaxPhases);
+  Vec9 stale = nominalParameters();
+  stale *= 2.0;
+  ASSERT_TRUE(models.tryPush(modelOf(stale, 1)));
+  ASSERT_TRUE(models.tryPush(modelOf(nominalParameters(), 4)));
+  AdaptiveController reference;
+  ASSERT_TRUE(reference.configure(cfg.controller));
+  reference.setAHat(nominalParameters());
+  for (int k = 100; k < 3000; ++k) {  // cycles 0..99 of phase 4 dropped
+    CycleScoreRecord r = emptyRecord(k / 3000.0);
+    r.validation_phase = 4;
+    DesiredState d;
+    d.q = Vec2(-1.1 + 0.1 * k / 3000.0, -3.1);
+    d.dq = Vec2(0.1, 0.0);
+    const Vec2 tau = reference.modelTorque(d);
+    for (int i = 0; i < kJoints; ++i) {
+      r.q_nominal[i] = d.q[i];
+      r.dq_nominal[i] = d.dq[i];
+      r.ddq_nominal[i] = 0.0;
+      r.tau_cmd_nm[i] = tau[i];
+    }
+    scorer.add(r, models);
+  }
+  const CycleScores& s = scorer.scores();
+  EXPECT_FALSE(s.validation_model_missing);
+  EXPECT_EQ(s.validation_samples[4], 2900u);
+  for (int i = 0; i < kJoints; ++i) EXPECT_LT(s.validation_error_sq_sum[4][i], 1e-18 * 2900) << "scored against phase 1's model";
 }
 
 // The true contact: its onset is the first cycle above 1 mN, an event's latency is

@@ -85,9 +85,9 @@ struct SafetySettings {
   double max_saturated_s = 0.05;
   double saturation_window_s = 0.2;
   double max_saturated_fraction = 0.5;
-  double brake_decel_rad_s2 = 2.0;
+  double brake_decel_rad_s2 = 2.0;      // operator hold/retrain/recover: deceleration to rest from the current motion
   double max_speed_rad_s = 3.0;         // no planned phase may ask more of a joint
-  double max_accel_rad_s2 = 20.0;      // operator hold/retrain: deceleration to rest from the current motion
+  double max_accel_rad_s2 = 20.0;      // nor more acceleration; a collision reflex brakes this hard
 };
 
 enum class EstimatorKind { kNone, kResidual, kMomentum };
@@ -123,9 +123,12 @@ struct ComplianceSettings {
 // Collision reflexes (issue 19, docs/config.md "Collisions").
 //   reaction none     contact is this run's job: every detection is reported as a contact,
 //                     nothing latches, nothing reacts
-//   reaction stop     brake from the measured motion to rest at safety.brake_decel_rad_s2, hold
+//   reaction stop     brake from the measured motion to rest at safety.max_accel_rad_s2, hold
 //   reaction comply   position gains to zero: the learned model's gravity, Coriolis and
-//                     friction at the measured state, less comply_damping x dq
+//                     friction at the measured state, less comply_damping x dq; bounded:
+//                     beyond comply_max_drift_rad (any joint) from where it began, or after
+//                     comply_max_time_s, the measured motion is braked to rest at
+//                     safety.brake_decel_rad_s2 and held, latched as after a stop
 //   reaction retreat  brake, then a straight line back to the nominal path's point
 //                     retreat_distance_rad (joint space) behind the arm, then hold
 // Adaptation is frozen while a contact is detected (or the JR3 reads more than gate_sensor_n
@@ -145,6 +148,8 @@ struct CollisionConfig {
   double retreat_distance_rad = 0.05;
   double retreat_accel_rad_s2 = 0.5;
   double comply_damping_nm_s_rad = 1.0;
+  double comply_max_drift_rad = 0.3;
+  double comply_max_time_s = 60.0;
   ContactGate gate = ContactGate::kEstimate;
   double gate_holdoff_s = 1.0;
   double gate_sensor_n = 3.0;

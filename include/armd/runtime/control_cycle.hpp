@@ -18,6 +18,7 @@
 #include "armd/runtime/deadline_policy.hpp"
 #include "armd/runtime/flight_recorder.hpp"
 #include "armd/runtime/hal.hpp"
+#include "armd/runtime/mode_machine.hpp"
 #include "armd/runtime/records.hpp"
 #include "armd/runtime/spsc_queue.hpp"
 
@@ -65,6 +66,8 @@ struct CycleStats {
   int collisions = 0;
   int contacts = 0;
   int recoveries = 0;
+  const char* comply_end_reason = "";  // the collision.comply bound that ended a comply reaction
+  double comply_end_t_s = 0.0;
   std::uint64_t gated_cycles = 0;  // adapting phase, adaptation frozen by the contact gate
   std::uint32_t faults = kFaultNone;
   int fault_joint = -1;
@@ -102,23 +105,25 @@ class ControlCycle {
   // save_request the logger also writes it as the learned-parameter file.
   void recordParams(bool save_request = false) noexcept;
 
-  // Operator commands, applied at the next step (noexcept, allocation-free):
-  //   kHold      hold the current desired pose, test gains, adaptation off
-  //   kRetrain   run the configured training phase from the current pose, then hold
-  //   kEstimate  estimation mode: test gains, adaptation off, trajectory continues
-  //   kSaveParams  a learned-parameter snapshot to the params queue
-  //   kStop      end the run at the next step (operator stop, exit 0)
-  //   kRecover   after a collision: re-arm detection (after collision.arm_after_s of quiet)
-  //              and hold where the arm is (from comply: brake the measured motion to rest);
-  //              the plan does not resume by itself, retrain starts from there
-  // Returns false if the command cannot apply (e.g. retrain without a training phase).
-  bool applyCommand(OperatorCommand command) noexcept;
+  // An operator command, applied between two steps (noexcept, allocation-free). The mode
+  // machine (mode_machine.hpp, docs/modes.md) admits or refuses it against the mode now;
+  // an admitted command's action is carried out here:
+  //   hold         brake the nominal to rest, then hold it; test gains, adaptation off
+  //   retrain      brake the nominal, then the configured training phase from there, then hold
+  //   estimate     test gains, adaptation off; the motion continues
+  //   save-params  a learned-parameter snapshot to the params queue
+  //   stop         end the run at the next step (operator stop, exit 0)
+  //   recover      after a collision reaction at rest (or while complying): unlatch, hold
+  //                where the arm is (from comply: brake the measured motion to rest first);
+  //                detection re-arms after collision.rearm_after_s of quiet; the plan does not
+  //                resume by itself, retrain starts from there
+  CommandVerdict applyCommand(OperatorCommand command) noexcept;
+  ArmMode mode() const { return modes_.mode(); }
 
   // Whether the configured training phase, run from rest at `start`, stays inside the soft
-  // limits (with a 0.02 rad margin). Depends on the configuration only: callable from the
-  // supervisor while the control thread runs.
+  // limits (with a 0.02 rad margin). Depends on the configuration only.
   bool retrainFits(const Vec2& start) const noexcept;
-  bool stopRequested() const { return stop_requested_; }
+  bool stopRequested() const { return modes_.stopRequested(); }
   void fillStatus(StatusRecord* status) const noexcept;
 
   // Optional scoring stream of the force estimate (test phases only).
@@ -126,7 +131,8 @@ class ControlCycle {
   // Optional scoring stream of the compliance loop (100 Hz while engaged).
   void setComplianceLog(SpscQueue<ComplianceRecord>* log) { compliance_log_ = log; }
   // Optional stream of every cycle to the cycle scorer (CycleScoreRecord), and of the
-  // frozen model at the start of each validation phase.
+  // frozen model at the start of each validation phase: at most one per plan phase, so a
+  // queue of kMaxPhases never drops one.
   void setScoreLog(SpscQueue<CycleScoreRecord>* log, SpscQueue<ParamsRecord>* models) {
     score_log_ = log;
     score_models_ = models;
@@ -134,7 +140,7 @@ class ControlCycle {
   // Optional stream of collision events as they are detected (one log line each).
   void setCollisionLog(SpscQueue<CollisionEvent>* log) { collision_log_ = log; }
   const CollisionDetector& collisionDetector() const { return collision_; }
-  CollisionReaction reaction() const { return reacting_; }
+  CollisionReaction reaction() const { return modes_.reaction(); }
   bool adaptationGated() const { return gated_; }
   Admittance& admittance() { return admittance_; }
   const ResidualEstimator& residualEstimator() const { return residual_; }
@@ -186,6 +192,9 @@ class ControlCycle {
   // The detection path, the events and the reaction (issue 19); true if a reaction began.
   bool detectCollision(const CycleFrame& f, const DesiredState& nominal) noexcept;
   void react(CollisionReaction reaction) noexcept;
+  void followModes(const TrajectorySample& traj) noexcept;
+  void checkComplyBounds() noexcept;  // collision.comply's drift and time limits
+  void brakeMeasuredToHold() noexcept;  // from where the arm is and how it moves
   Vec2 retreatTarget(const Vec2& q) const noexcept;
   ControlOutput complyOutput(const JointState& state) const noexcept;
   void record(const DesiredState& d, const DesiredState& nominal, const ControlOutput& out, const Vec2& volts,
@@ -208,8 +217,7 @@ class ControlCycle {
   std::uint64_t params_every_ = 60000;
   std::uint64_t max_saturated_cycles_ = 150;
   std::uint64_t compliance_every_ = 30;  // compliance scoring stream at 100 Hz
-  bool force_test_mode_ = false;
-  bool stop_requested_ = false;
+  ModeMachine modes_;
   int training_phase_ = -1;  // the configured training phase (retrain), -1 if none
   DesiredState last_nominal_;         // the trajectory before the admittance loop
   Vec2 retrain_offset_min_ = Vec2::Zero(), retrain_offset_max_ = Vec2::Zero();
@@ -245,8 +253,8 @@ class ControlCycle {
   CollisionDetector collision_;
   Vec2 tau_detect_ = Vec2::Zero();
   Vec3 f_detect_ = Vec3::Zero();
-  CollisionReaction reacting_ = CollisionReaction::kNone;
-  bool complying_ = false;
+  Vec2 comply_start_q_ = Vec2::Zero();  // where the comply reaction began, and when
+  double comply_start_s_ = 0.0;
   bool gated_ = false;
   double gate_last_contact_s_ = -1e300;
   static constexpr int kPathHistory = 512;  // the nominal path, every path_every_ cycles

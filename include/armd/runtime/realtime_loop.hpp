@@ -55,7 +55,8 @@ struct RealtimeResult {
 class RealtimeLoop {
  public:
   RealtimeLoop(const RealtimeSettings& settings, double rate_hz, ControlCycle& cycle,
-               SpscQueue<OperatorCommand>& commands, SpscQueue<StatusRecord>& status);
+               SpscQueue<CommandRequest>& commands, SpscQueue<CommandReply>& replies,
+               SpscQueue<StatusRecord>& status);
   RealtimeLoop(const RealtimeLoop&) = delete;
   RealtimeLoop& operator=(const RealtimeLoop&) = delete;
   ~RealtimeLoop();
@@ -82,7 +83,8 @@ class RealtimeLoop {
   RealtimeSettings settings_;
   double period_ns_;
   ControlCycle& cycle_;
-  SpscQueue<OperatorCommand>& commands_;
+  SpscQueue<CommandRequest>& commands_;
+  SpscQueue<CommandReply>& replies_;  // the mode machine's verdict on each
   SpscQueue<StatusRecord>& status_;
   TimingHistogram wakeup_us_{0.5, 50000.0};
   TimingHistogram compute_us_{0.05, 5000.0};

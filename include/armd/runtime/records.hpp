@@ -87,10 +87,9 @@ static_assert(std::is_trivially_copyable_v<ComplianceRecord>);
 struct CycleScoreRecord {
   double t_s;
   // Validation (phases with validate: true): the frozen model's torque along the nominal
-  // against the command. validation_model_pushed: the model was pushed this cycle (the
-  // first cycle of a validation phase), to be taken from the model queue.
+  // against the command. The phase's model travels on its own queue, tagged with the phase
+  // (ParamsRecord::validation_phase), so a dropped record never leaves a stale model.
   std::int32_t validation_phase;
-  std::int32_t validation_model_pushed;
   double q_nominal[kJoints], dq_nominal[kJoints], ddq_nominal[kJoints];
   double tau_cmd_nm[kJoints];
   // The plant's true external force (issue 19's latency onset and peak), where known.
@@ -141,12 +140,14 @@ struct StatusRecord {
   std::int32_t adaptation_gated;
   std::int32_t collisions;
   std::int32_t contacts;
+  std::int32_t mode;  // ArmMode (mode_machine.hpp)
 };
 static_assert(std::is_trivially_copyable_v<StatusRecord>);
 
 // One row of params.csv.
 struct ParamsRecord {
   std::int32_t save_request;  // 1: a save-params snapshot, to be written as learned parameters
+  std::int32_t validation_phase;  // the validation phase this frozen model is scored on, else -1
   double t_s;
   double a_hat[kParams];
   double rbf[kJoints][kMaxRbfNodes];

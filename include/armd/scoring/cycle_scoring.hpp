@@ -44,18 +44,21 @@ class CycleScorer {
  public:
   // Designs the validation low-pass (estimator.filter at run.rate_hz); false with a message.
   bool configure(const Config& config, std::string* error);
-  // One cycle, in order. A record that starts a validation phase takes its model from `models`.
+  // One cycle, in order. The first record of a validation phase that arrives takes that
+  // phase's model from `models` (by its tag, ParamsRecord::validation_phase).
   void add(const CycleScoreRecord& record, SpscQueue<ParamsRecord>& models) noexcept;
   const CycleScores& scores() const { return scores_; }
 
  private:
+  void takeModel(int phase, SpscQueue<ParamsRecord>& models) noexcept;
   void addValidation(const CycleScoreRecord& r) noexcept;
   void addTruth(const CycleScoreRecord& r) noexcept;
   void addDetection(const CycleScoreRecord& r) noexcept;
 
   CycleScores scores_;
   AdaptiveController model_;  // the frozen model of the current validation phase (its settings: controller.*)
-  bool have_model_ = false;
+  int model_phase_ = -1;    // the validation phase model_ belongs to
+  int missing_phase_ = -1;  // a validation phase whose model never came
   SosFilter error_filter_[kJoints];
   SosFilter command_filter_[kJoints];
   int validation_phase_ = -1;
