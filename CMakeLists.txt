@@ -45,6 +45,7 @@ add_library(armd_core STATIC
   src/core/elliptic_design.cpp
   src/core/force_estimation.cpp
   src/core/collision_detector.cpp
+  src/core/control_law.cpp
   src/core/fts_processing.cpp
   src/core/admittance.cpp
   src/core/pitch_roll_bodies.cpp

@@ -1,5 +1,7 @@
 #include "summary.hpp"
 
+#include "armd/runtime/mode_machine.hpp"
+
 #include "log_drain.hpp"
 
 #include <spdlog/spdlog.h>
@@ -351,6 +353,11 @@ std::string summaryJson(const RunSummaryInputs& in) {
   s["sim_time_s"] = in.cycle.timeS();
   s["wall_time_s"] = in.wall_s;
   s["cycles"] = st.cycles;
+  // The plan's training phase (planTrainingPhase: what retrain runs, and what makes a run a
+  // training run for armd-report), null without one.
+  const int training_phase = planTrainingPhase(in.cfg.plan);
+  s["training_phase"] = training_phase >= 0 ? Json(training_phase) : Json(nullptr);
+  s["arm_mode_at_end"] = armModeName(in.cycle.mode());
   s["a_hat"] = toVector(controller.aHat());
   s[in.truth ? "a_true" : "a_model"] = toVector(scores.a_reference);
   s["a_error_pct"] = scores.a_error_pct;

@@ -8,9 +8,26 @@
 
 namespace armd {
 
+namespace {
+
+// The dither's cap: kDitherCommandCapFraction of each drive's torque limit [N m].
+Vec2 ditherCapNm(const ArmSettings& arm) {
+  Vec2 cap_nm;
+  for (int i = 0; i < kJoints; ++i) {
+    const DriveConstants& d = arm.drive[i];
+    cap_nm[i] = kDitherCommandCapFraction * d.output_limit_v * d.km_nm_per_a * d.gear * d.command_a_per_v;
+  }
+  return cap_nm;
+}
+
+}  // namespace
+
 ControlCycle::ControlCycle(const Config& config, Hal& hal, SpscQueue<ControlRecord>& control_log,
                            SpscQueue<ParamsRecord>& params_log)
     : config_(config), hal_(hal), control_log_(control_log), params_log_(params_log),
+      adaptive_law_(controller_),
+      comply_law_(controller_, config.collision.comply_damping_nm_s_rad),
+      dither_(controller_, ditherCapNm(config.arm)),
       unwrap_{CounterUnwrapper(config.arm.counter_bits), CounterUnwrapper(config.arm.counter_bits)} {}
 
 bool ControlCycle::configure(std::string* error) {
@@ -20,6 +37,24 @@ bool ControlCycle::configure(std::string* error) {
   }
   controller_.setAHat(config_.initial_a_hat);
   estimator_.configure(config_.state);
+  trajectory_.configure(config_.plan);
+  if (!configureEstimators(error)) return false;
+  configureStreams();
+  configureRetrain();
+  if (config_.compliance.enabled && !admittance_.configure(config_.compliance.admittance)) {
+    *error = "compliance: admittance settings rejected";
+    return false;
+  }
+  if (!configureCollision(error)) return false;
+  // In virtual time a reaction's hold ends the run when the plan would have ended.
+  planned_end_s_ = plannedDuration(config_.plan, config_.arm.home_position_rad);
+  sample_deadlines_.configure(deadlineLimits(config_.realtime));
+  recorder_.configure(static_cast<std::size_t>(std::ceil(kFlightRecorderS * config_.run.rate_hz)));
+  return true;
+}
+
+// Both force estimators and their post-processing; the validation low-pass checked too.
+bool ControlCycle::configureEstimators(std::string* error) {
   const double rate = config_.run.rate_hz;
   const EstimatorSettings& est = config_.estimator;
   if (est.enabled) {
@@ -39,12 +74,17 @@ bool ControlCycle::configure(std::string* error) {
     score_every_ = static_cast<std::uint64_t>(std::llround(rate / est.score_rate_hz));
     if (score_every_ < 1) score_every_ = 1;
   }
-  trajectory_.configure(config_.plan);
   SosCoefficients validation_lowpass;  // the scorer's (CycleScorer); checked here before motion
   if (!designEllipticLowpass(est.filter, rate, &validation_lowpass)) {
     *error = "estimator.filter: no elliptic filter with these numbers at run.rate_hz";
     return false;
   }
+  return true;
+}
+
+// How often each stream is fed, and the saturation monitors' windows, in cycles.
+void ControlCycle::configureStreams() {
+  const double rate = config_.run.rate_hz;
   validation_phase_ = -1;
   log_every_ = static_cast<std::uint64_t>(std::llround(rate / config_.run.control_log_rate_hz));
   if (log_every_ < 1) log_every_ = 1;
@@ -56,43 +96,41 @@ bool ControlCycle::configure(std::string* error) {
       std::ceil(config_.safety.max_saturated_fraction * static_cast<double>(window_cycles)));
   for (SaturationMonitor& m : saturation_) m.configure(max_saturated_cycles_, window_cycles, max_window_cycles);
   compliance_every_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(rate / 100.0)));
+  path_every_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(rate / 200.0)));
+}
+
+// The training phase retrain runs, and its excursion about its start (retrainFits).
+void ControlCycle::configureRetrain() {
   training_phase_ = planTrainingPhase(config_.plan);
-  if (training_phase_ >= 0) {  // the excursion of the training phase about its start
-    PhaseSpec p = config_.plan.phases[training_phase_];
-    p.origin_rad.setZero();
-    retrain_offset_min_ = retrain_offset_max_ = Vec2::Zero();
-    const double span = std::min(p.duration_s, 1200.0);
-    for (double t = 0.0; t <= span; t += 0.005) {
-      const Vec2 q = sampleSinusoids(p, t).q;
-      retrain_offset_min_ = retrain_offset_min_.cwiseMin(q);
-      retrain_offset_max_ = retrain_offset_max_.cwiseMax(q);
-    }
+  if (training_phase_ < 0) return;
+  PhaseSpec p = config_.plan.phases[training_phase_];
+  p.origin_rad.setZero();
+  retrain_offset_min_ = retrain_offset_max_ = Vec2::Zero();
+  const double span = std::min(p.duration_s, 1200.0);
+  for (double t = 0.0; t <= span; t += 0.005) {
+    const Vec2 q = sampleSinusoids(p, t).q;
+    retrain_offset_min_ = retrain_offset_min_.cwiseMin(q);
+    retrain_offset_max_ = retrain_offset_max_.cwiseMax(q);
   }
-  if (config_.compliance.enabled && !admittance_.configure(config_.compliance.admittance)) {
-    *error = "compliance: admittance settings rejected";
+}
+
+// The detection path: its own, faster observer, never held (issue 19), and the detector.
+bool ControlCycle::configureCollision(std::string* error) {
+  const CollisionConfig& collision = config_.collision;
+  if (!collision.detection.enabled) return true;
+  MomentumObserverSettings detect = config_.estimator.momentum;  // its friction and filters ...
+  detect.gain_per_s.setConstant(collision.observer_gain_per_s);  // ... its own, faster gain
+  detect.velocity_cutoff_hz = collision.observer_velocity_cutoff_hz;
+  detect.reversal_hold = false;
+  detect.velocity_smoothing = config_.state.velocity_smoothing;
+  if (!detect_observer_.configure(detect, config_.run.rate_hz)) {
+    *error = "collision.observer_gain_per_s: out of range for run.rate_hz";
     return false;
   }
-  const CollisionConfig& collision = config_.collision;
-  if (collision.detection.enabled) {
-    MomentumObserverSettings detect = config_.estimator.momentum;  // its friction and filters ...
-    detect.gain_per_s.setConstant(collision.observer_gain_per_s);  // ... its own, faster gain
-    detect.velocity_cutoff_hz = collision.observer_velocity_cutoff_hz;
-    detect.reversal_hold = false;                                  // never held (issue 19)
-    detect.velocity_smoothing = config_.state.velocity_smoothing;
-    if (!detect_observer_.configure(detect, rate)) {
-      *error = "collision.observer_gain_per_s: out of range for run.rate_hz";
-      return false;
-    }
-    if (!collision_.configure(collision.detection, rate)) {
-      *error = "collision: thresholds must be positive and the collision thresholds not below the contact ones";
-      return false;
-    }
+  if (!collision_.configure(collision.detection, config_.run.rate_hz)) {
+    *error = "collision: thresholds must be positive and the collision thresholds not below the contact ones";
+    return false;
   }
-  // In virtual time a reaction's hold ends the run when the plan would have ended.
-  planned_end_s_ = plannedDuration(config_.plan, config_.arm.home_position_rad);
-  path_every_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(rate / 200.0)));
-  sample_deadlines_.configure(deadlineLimits(config_.realtime));
-  recorder_.configure(static_cast<std::size_t>(std::ceil(kFlightRecorderS * rate)));
   return true;
 }
 
@@ -260,13 +298,13 @@ CycleStatus ControlCycle::readInputs(CycleFrame* f) noexcept {
   if (!first_sample_) t_s_ = rec.t_s;  // a stop in this cycle is reported at this sample's time
   score_.t_s = t_s_;
 
-  const CycleStatus joints = readJoints(in, &f->q, &f->dt);
+  const CycleStatus joints = readJoints(in, &f->q_read, &state_.joints.dt_s);
   if (joints != CycleStatus::kRunning) return joints;
   for (int i = 0; i < kJoints; ++i) {
     if (!std::isfinite(in.monitor_volts[i])) {
       return fault(kFaultNonFinite, i, "current monitor reading is not finite", 0, CycleStatus::kSafetyStop);
     }
-    f->tau_meas[i] = monitorVoltsToTorque(config_.arm.drive[i], in.monitor_volts[i]);  // (2-45)
+    state_.tau_measured_nm[i] = monitorVoltsToTorque(config_.arm.drive[i], in.monitor_volts[i]);  // (2-45)
   }
   return CycleStatus::kRunning;
 }
@@ -274,19 +312,23 @@ CycleStatus ControlCycle::readInputs(CycleFrame* f) noexcept {
 // State: the joint state estimate (velocity, acceleration) and the soft limits.
 CycleStatus ControlCycle::estimateState(CycleFrame* f) noexcept {
   FlightRecord& rec = *flight_;
-  estimator_.update(f->q, f->dt);
-  f->angles = JointAngles(estimator_.q());
-  f->jacobian = translationalJacobian(config_.arm.links, f->angles);  // (3-2)
+  estimator_.update(f->q_read, state_.joints.dt_s);
   t_s_ = f->in.sample_time_s[0] - start_time_s_;
+  state_.t_s = t_s_;
+  state_.joints.q = estimator_.q();
+  state_.joints.dq = estimator_.dq();
+  state_.ddq_raw = estimator_.ddqRaw();
+  state_.angles = JointAngles(state_.joints.q);
+  state_.jacobian = translationalJacobian(config_.arm.links, state_.angles);  // (3-2)
   score_.t_s = t_s_;
   for (int i = 0; i < kJoints; ++i) {
-    rec.dt_s[i] = f->dt[i];
-    rec.q[i] = estimator_.q()[i];
-    rec.dq[i] = estimator_.dq()[i];
-    rec.tau_measured_nm[i] = f->tau_meas[i];
+    rec.dt_s[i] = state_.joints.dt_s[i];
+    rec.q[i] = state_.joints.q[i];
+    rec.dq[i] = state_.joints.dq[i];
+    rec.tau_measured_nm[i] = state_.tau_measured_nm[i];
   }
   for (int i = 0; i < kJoints; ++i) {
-    if (std::abs(f->q[i]) >= config_.arm.soft_limit_rad[i]) {
+    if (std::abs(f->q_read[i]) >= config_.arm.soft_limit_rad[i]) {
       return fault(kFaultSoftLimit, i, "joint reached its soft limit", 0, CycleStatus::kSafetyStop);
     }
   }
@@ -322,15 +364,15 @@ CycleStatus ControlCycle::estimateForces(CycleFrame* f) noexcept {
   phase_ = f->traj.phase;
   const PhaseSpec& phase = *f->traj.spec;
   const bool adapts = phase.adapts() && modes_.followsPhaseMode();
-  f->adapting = adapts && !gated_;  // frozen while a contact is detected (issue 19)
+  f->reference.adapt = adapts && !gated_;  // frozen while a contact is detected (issue 19)
   if (adapts && gated_) ++stats_.gated_cycles;
-  f->mode = modes_.followsPhaseMode() ? phase.mode : ControlMode::kTest;
+  f->reference.gains = modes_.followsPhaseMode() ? phase.mode : ControlMode::kTest;
   if (!trajectory_.overrideActive() && stats_.cycles % path_every_ == 0) {  // for a retreat
     path_[path_head_] = f->traj.desired.q;
     path_head_ = (path_head_ + 1) % kPathHistory;
     path_count_ = std::min(path_count_ + 1, kPathHistory);
   }
-  if (estimate_log_ && config_.estimator.enabled && !f->adapting && phase.type != PhaseType::kMoveTo &&
+  if (estimate_log_ && config_.estimator.enabled && !f->reference.adapt && phase.type != PhaseType::kMoveTo &&
       stats_.cycles % score_every_ == 0) {
     streamEstimate();
   }
@@ -340,73 +382,69 @@ CycleStatus ControlCycle::estimateForces(CycleFrame* f) noexcept {
 void ControlCycle::streamEstimate() noexcept {
   EstimateRecord er{};
   er.t_s = t_s_;
-  for (int i = 0; i < kJoints; ++i) er.q[i] = estimator_.q()[i];
+  for (int i = 0; i < kJoints; ++i) er.q[i] = state_.joints.q[i];
   for (int k = 0; k < 3; ++k) {
-    er.f_sensor_n[k] = f_sensor_[k];
-    er.f_true_n[k] = f_true_[k];
-    er.f_main_n[k] = f_main_[k];
-    er.f_shadow_n[k] = f_shadow_[k];
+    er.f_sensor_n[k] = state_.f_sensor_n[k];
+    er.f_true_n[k] = state_.f_true_n[k];
+    er.f_main_n[k] = state_.f_main_n[k];
+    er.f_shadow_n[k] = state_.f_shadow_n[k];
   }
   estimate_log_->tryPush(er);
 }
 
-// Control: the admittance loop (outside training) modifies the nominal, the adaptive law
-// (2-48) tracks it (or the comply reaction's model-only torque), then a test hold's dither.
+// Control: the admittance loop (outside training) modifies the reference, the mode's law
+// turns it into a command (the adaptive law (2-48), or comply's model-only torque), then a
+// test hold's dither modifies the command.
 void ControlCycle::control(CycleFrame* f) noexcept {
-  const PhaseSpec& phase = *f->traj.spec;
-  f->desired = f->traj.desired;
+  Reference& reference = f->reference;
+  reference.desired = f->traj.desired;
   if (config_.compliance.enabled) {  // the inner controller tracks the modified trajectory (Figure 5.1)
-    const Vec3& force = config_.compliance.source == ComplianceSource::kSensor ? f_sensor_ : f_main_;
-    const bool active = f->mode == ControlMode::kTest;  // never while training
-    admittance_out_ = admittance_.update(f->traj.desired, force, active, f->dt[0]);
-    f->desired = admittance_out_.desired;
+    const Vec3& force = config_.compliance.source == ComplianceSource::kSensor ? state_.f_sensor_n : state_.f_main_n;
+    const bool active = reference.gains == ControlMode::kTest;  // never while training
+    admittance_out_ = admittance_.update(f->traj.desired, force, active, state_.joints.dt_s[0]);
+    reference.desired = admittance_out_.desired;
     if (compliance_log_ && admittance_.engaged() && stats_.cycles % compliance_every_ == 0) {
       streamCompliance(f->traj.desired, active);
     }
   }
-  JointState state;
-  state.q = estimator_.q();
-  state.dq = estimator_.dq();
-  state.dt_s = f->dt;
   if (modes_.complying()) {  // collision.reaction comply: no position loop, the arm is where it is
-    f->desired = DesiredState{};
-    f->desired.q = state.q;
+    reference.desired = DesiredState{};
+    reference.desired.q = state_.joints.q;
   }
-  f->out = modes_.complying() ? complyOutput(state) : controller_.update(state, f->angles, f->desired, f->mode, f->adapting);
-  // The dither (controller.dither) serves the estimators in a planned test hold: never in
-  // training, in an operator hold or retrain (an override), or without an estimator.
-  const DitherSettings& dither = config_.controller.dither;
-  const bool dithered_phase = phase.type == PhaseType::kHold || (dither.moving && phase.type == PhaseType::kSinusoids);
-  if (dithered_phase && f->mode == ControlMode::kTest && !f->adapting && config_.estimator.enabled &&
-      !trajectory_.overrideActive() && (dither.amplitude_nm.maxCoeff() > 0.0 || dither.hinge_fraction > 0.0)) {
-    Vec2 cap_nm;
-    for (int i = 0; i < kJoints; ++i) {
-      const DriveConstants& d = config_.arm.drive[i];
-      cap_nm[i] = kDitherCommandCapFraction * d.output_limit_v * d.km_nm_per_a * d.gear * d.command_a_per_v;
-    }
-    bool capped = false;  // only the dither gives way: the control torque is never cut
-    f->out.torque_nm = addDitherWithinCap(f->out.torque_nm, controller_.ditherTorque(t_s_), cap_nm, &capped);
+  ControlLaw& law = modes_.complying() ? static_cast<ControlLaw&>(comply_law_) : adaptive_law_;
+  f->out = law.update(state_, reference);
+  if (dithered(*f)) {
+    if (dither_.apply(t_s_, &f->out)) ++stats_.dither_capped_cycles;  // only the dither gives way
     ++stats_.dither_cycles;
-    if (capped) ++stats_.dither_capped_cycles;
   }
   FlightRecord& rec = *flight_;
   rec.phase = phase_;
-  rec.adapting = f->adapting ? 1 : 0;
-  rec.test_mode = f->mode == ControlMode::kTest ? 1 : 0;
+  rec.adapting = reference.adapt ? 1 : 0;
+  rec.test_mode = reference.gains == ControlMode::kTest ? 1 : 0;
   for (int i = 0; i < kJoints; ++i) {
-    rec.q_d[i] = f->desired.q[i];
-    rec.dq_d[i] = f->desired.dq[i];
+    rec.q_d[i] = reference.desired.q[i];
+    rec.dq_d[i] = reference.desired.dq[i];
     rec.e[i] = f->out.e[i];
     rec.tau_cmd_nm[i] = f->out.torque_nm[i];
   }
   for (int k = 0; k < 3; ++k) {
-    rec.f_main_n[k] = f_main_[k];
-    rec.f_shadow_n[k] = f_shadow_[k];
+    rec.f_main_n[k] = state_.f_main_n[k];
+    rec.f_shadow_n[k] = state_.f_shadow_n[k];
   }
   last_nominal_ = f->traj.desired;
-  last_adapting_ = f->adapting;
-  last_test_mode_ = f->mode == ControlMode::kTest;
+  last_adapting_ = reference.adapt;
+  last_test_mode_ = reference.gains == ControlMode::kTest;
   last_e_ = f->out.e;
+}
+
+// The dither (controller.dither) serves the estimators in a planned test hold: never in
+// training, in an operator hold or retrain (an override), or without an estimator.
+bool ControlCycle::dithered(const CycleFrame& f) const noexcept {
+  const DitherSettings& dither = config_.controller.dither;
+  const PhaseSpec& phase = *f.traj.spec;
+  const bool dithered_phase = phase.type == PhaseType::kHold || (dither.moving && phase.type == PhaseType::kSinusoids);
+  return dithered_phase && f.reference.gains == ControlMode::kTest && !f.reference.adapt && config_.estimator.enabled &&
+         !trajectory_.overrideActive() && (dither.amplitude_nm.maxCoeff() > 0.0 || dither.hinge_fraction > 0.0);
 }
 
 void ControlCycle::streamCompliance(const DesiredState& nominal, bool active) noexcept {
@@ -414,13 +452,13 @@ void ControlCycle::streamCompliance(const DesiredState& nominal, bool active) no
   cr.t_s = t_s_;
   cr.active = active ? 1 : 0;
   for (int i = 0; i < kJoints; ++i) {
-    cr.q[i] = estimator_.q()[i];
+    cr.q[i] = state_.joints.q[i];
     cr.q_nominal[i] = nominal.q[i];
   }
   for (int k = 0; k < 3; ++k) {
-    cr.f_sensor_n[k] = f_sensor_[k];
+    cr.f_sensor_n[k] = state_.f_sensor_n[k];
     cr.f_used_n[k] = admittance_out_.force_used_n[k];
-    cr.f_true_n[k] = f_true_[k];
+    cr.f_true_n[k] = state_.f_true_n[k];
   }
   compliance_log_->tryPush(cr);
 }
@@ -478,13 +516,13 @@ void ControlCycle::recordCycle(const CycleFrame& f) noexcept {
   for (int i = 0; i < kJoints; ++i) {
     stats_.tracking_sq_sum[i] += out.e[i] * out.e[i];
     stats_.tracking_max[i] = std::max(stats_.tracking_max[i], std::abs(out.e[i]));
-    if (f.adapting) {
+    if (f.reference.adapt) {
       stats_.train_dq_d_min[i] = std::min(stats_.train_dq_d_min[i], f.traj.desired.dq[i]);
       stats_.train_dq_d_max[i] = std::max(stats_.train_dq_d_max[i], f.traj.desired.dq[i]);
     }
   }
   ++stats_.tracking_samples;
-  if (f.adapting) ++stats_.adapting_cycles;
+  if (f.reference.adapt) ++stats_.adapting_cycles;
   const PhaseSpec& phase = *f.traj.spec;
   if (phase.validate && phase_ >= 0 && phase_ < kMaxPhases && modes_.onPlan() && !trajectory_.overrideActive()) {
     // The frozen model is scored along the nominal on the logger side (CycleScorer).
@@ -504,45 +542,45 @@ void ControlCycle::recordCycle(const CycleFrame& f) noexcept {
       score_.tau_cmd_nm[i] = out.torque_nm[i];
     }
   }
-  if (stats_.cycles % log_every_ == 0) record(f.desired, f.traj.desired, out, f.volts, f.tau_meas, f.adapting);
+  if (stats_.cycles % log_every_ == 0) record(f.reference.desired, f.traj.desired, out, f.volts, state_.tau_measured_nm, f.reference.adapt);
   if (stats_.cycles % params_every_ == 0) recordParams();
 }
 
 bool ControlCycle::estimateForce(const CycleFrame& f, const DesiredState& desired) noexcept {
   const EstimatorSettings& est = config_.estimator;
-  const Mat32& j = f.jacobian;
+  const Mat32& j = state_.jacobian;
   if (config_.fts.enabled && f.in.fts_valid) {
-    f_sensor_ = processFts(config_.fts.processing, f.in.fts_raw, f.angles, j).projected_n;
+    state_.f_sensor_n = processFts(config_.fts.processing, f.in.fts_raw, state_.angles, j).projected_n;
   }
   // The truth where the plant knows it (NaN on the rig): recorded for the scorers, which
   // project it (src/scoring); the cycle never acts on it.
-  if (!hal_.trueExternalForce(f_true_)) f_true_.setConstant(std::numeric_limits<double>::quiet_NaN());
+  if (!hal_.trueExternalForce(state_.f_true_n)) state_.f_true_n.setConstant(std::numeric_limits<double>::quiet_NaN());
   if (!est.enabled) return true;
 
   const LearnedModel model{&controller_};
-  tau_residual_ = residual_.update(model, f.angles, estimator_.dq(), estimator_.ddqRaw(), f.tau_meas, desired.dq,
+  tau_residual_ = residual_.update(model, state_.angles, state_.joints.dq, state_.ddq_raw, state_.tau_measured_nm, desired.dq,
                                   desired.ddq);
   for (int i = 0; i < kJoints; ++i) {
     if (residual_.released(i)) momentum_.releaseHold(i);  // a real force arrived in the reversal window
   }
-  tau_momentum_ = momentum_.update(model, f.angles, estimator_.dq(), f.tau_meas, f.dt, desired.dq, desired.ddq);
+  tau_momentum_ = momentum_.update(model, state_.angles, state_.joints.dq, state_.tau_measured_nm, state_.joints.dt_s, desired.dq, desired.ddq);
   auto pick = [&](EstimatorKind kind) { return kind == EstimatorKind::kResidual ? tau_residual_ : tau_momentum_; };
   stages_main_ = post_main_.update(pick(est.main), desired.dq, j);
-  f_main_ = stages_main_.force_n;
+  state_.f_main_n = stages_main_.force_n;
   if (est.shadow != EstimatorKind::kNone) {
     stages_shadow_ = post_shadow_.update(pick(est.shadow), desired.dq, j);
-    f_shadow_ = stages_shadow_.force_n;
+    state_.f_shadow_n = stages_shadow_.force_n;
   }
   if (stages_main_.damped) ++stats_.pinv_damped_cycles;
-  return f_main_.allFinite() && f_shadow_.allFinite();
+  return state_.f_main_n.allFinite() && state_.f_shadow_n.allFinite();
 }
 
 bool ControlCycle::detectCollision(const CycleFrame& f, const DesiredState& nominal) noexcept {
   // The true contact (latency's onset, the peak) is the scorer's, from this record.
   score_.has_truth = 1;
-  for (int k = 0; k < 3; ++k) score_.f_true_n[k] = f_true_[k];
+  for (int k = 0; k < 3; ++k) score_.f_true_n[k] = state_.f_true_n[k];
   const CollisionConfig& cc = config_.collision;
-  if (cc.gate == ContactGate::kSensor && config_.fts.enabled && f_sensor_.norm() > cc.gate_sensor_n) {
+  if (cc.gate == ContactGate::kSensor && config_.fts.enabled && state_.f_sensor_n.norm() > cc.gate_sensor_n) {
     gate_last_contact_s_ = t_s_;
   }
   gated_ = cc.gate != ContactGate::kOff && t_s_ - gate_last_contact_s_ < cc.gate_holdoff_s;
@@ -550,9 +588,9 @@ bool ControlCycle::detectCollision(const CycleFrame& f, const DesiredState& nomi
 
   // The detection path: its own observer, never held, and its force by (3-5).
   const LearnedModel model{&controller_};
-  tau_detect_ = detect_observer_.update(model, f.angles, estimator_.dq(), f.tau_meas, f.dt, nominal.dq, nominal.ddq);
+  tau_detect_ = detect_observer_.update(model, state_.angles, state_.joints.dq, state_.tau_measured_nm, state_.joints.dt_s, nominal.dq, nominal.ddq);
   const EstimatorSettings& est = config_.estimator;
-  f_detect_ = transposePseudoInverse(f.jacobian, est.post.pinv_min_singular_m, est.post.pinv_damping_m).value * tau_detect_;
+  f_detect_ = transposePseudoInverse(state_.jacobian, est.post.pinv_min_singular_m, est.post.pinv_damping_m).value * tau_detect_;
   const CollisionUpdate u = collision_.update(t_s_, tau_detect_, f_detect_, nominal.dq, nominal.ddq);
 
   if (collision_.armed() && u.level == ContactLevel::kNone && !collision_.eventOpen()) {  // the headroom
@@ -606,8 +644,8 @@ void ControlCycle::react(CollisionReaction reaction) noexcept {
   // A reflex brakes as hard as the plan may accelerate (safety.max_accel_rad_s2): every
   // millimetre further is pressed into the obstacle.
   DesiredState from;
-  from.q = estimator_.q();
-  from.dq = estimator_.dq();
+  from.q = state_.joints.q;
+  from.dq = state_.joints.dq;
   const double decel = config_.safety.max_accel_rad_s2;
   switch (reaction) {
     case CollisionReaction::kStop:
@@ -641,7 +679,7 @@ void ControlCycle::react(CollisionReaction reaction) noexcept {
 // measured motion braked to rest, then held there, latched until recover.
 void ControlCycle::checkComplyBounds() noexcept {
   const CollisionConfig& cc = config_.collision;
-  const double drift_rad = (estimator_.q() - comply_start_q_).cwiseAbs().maxCoeff();
+  const double drift_rad = (state_.joints.q - comply_start_q_).cwiseAbs().maxCoeff();
   const char* why = drift_rad > cc.comply_max_drift_rad ? "collision.comply.max_drift_rad"
                     : t_s_ - comply_start_s_ > cc.comply_max_time_s ? "collision.comply.max_time_s"
                                                                      : nullptr;
@@ -654,21 +692,9 @@ void ControlCycle::checkComplyBounds() noexcept {
 
 void ControlCycle::brakeMeasuredToHold() noexcept {
   DesiredState from;
-  from.q = estimator_.q();
-  from.dq = estimator_.dq();
+  from.q = state_.joints.q;
+  from.dq = state_.joints.dq;
   trajectory_.startOverride(t_s_, from, config_.safety.brake_decel_rad_s2, nullptr);
-}
-
-ControlOutput ControlCycle::complyOutput(const JointState& state) const noexcept {
-  // The learned model at the measured state, no position loop: gravity, Coriolis and the
-  // learned friction stay compensated, the arm yields to the push.
-  ControlOutput out;
-  DesiredState at;
-  at.q = state.q;
-  at.dq = state.dq;
-  out.torque_nm = controller_.modelTorque(at) - config_.collision.comply_damping_nm_s_rad * state.dq;
-  for (int i = 0; i < kJoints; ++i) out.friction_nm[i] = controller_.learnedFriction(i, state.dq[i]);
-  return out;
 }
 
 void ControlCycle::record(const DesiredState& d, const DesiredState& nominal, const ControlOutput& out,
@@ -683,8 +709,8 @@ void ControlCycle::record(const DesiredState& d, const DesiredState& nominal, co
     rec.q_d[i] = d.q[i];
     rec.dq_d[i] = d.dq[i];
     rec.ddq_d[i] = d.ddq[i];
-    rec.q[i] = estimator_.q()[i];
-    rec.dq[i] = estimator_.dq()[i];
+    rec.q[i] = state_.joints.q[i];
+    rec.dq[i] = state_.joints.dq[i];
     rec.e[i] = out.e[i];
     rec.s[i] = out.s[i];
     rec.tau_cmd_nm[i] = out.torque_nm[i];
@@ -702,11 +728,11 @@ void ControlCycle::record(const DesiredState& d, const DesiredState& nominal, co
     rec.q_nominal[i] = nominal.q[i];
   }
   for (int k = 0; k < 3; ++k) {
-    rec.f_main_n[k] = f_main_[k];
-    rec.f_shadow_n[k] = f_shadow_[k];
+    rec.f_main_n[k] = state_.f_main_n[k];
+    rec.f_shadow_n[k] = state_.f_shadow_n[k];
     rec.f_reference_n[k] = std::numeric_limits<double>::quiet_NaN();  // the logger's (completeControlRecord)
-    rec.f_sensor_n[k] = f_sensor_[k];
-    rec.f_true_n[k] = f_true_[k];
+    rec.f_sensor_n[k] = state_.f_sensor_n[k];
+    rec.f_true_n[k] = state_.f_true_n[k];
     rec.deflection_m[k] = admittance_out_.deflection_m[k];
     rec.f_compliance_n[k] = admittance_out_.force_used_n[k];
     rec.f_detect_n[k] = f_detect_[k];
@@ -778,17 +804,17 @@ void ControlCycle::fillStatus(StatusRecord* s) const noexcept {
   s->test_mode = last_test_mode_ ? 1 : 0;
   s->override_active = trajectory_.overrideActive() ? 1 : 0;
   for (int i = 0; i < kJoints; ++i) {
-    s->q[i] = estimator_.q()[i];
+    s->q[i] = state_.joints.q[i];
     s->e[i] = last_e_[i];
     s->q_nominal[i] = last_nominal_.q[i];
     s->dq_nominal[i] = last_nominal_.dq[i];
   }
   for (int k = 0; k < kParams; ++k) s->a_hat[k] = controller_.aHat()[k];
   for (int k = 0; k < 3; ++k) {
-    s->f_main_n[k] = f_main_[k];
-    s->f_shadow_n[k] = f_shadow_[k];
-    s->f_sensor_n[k] = config_.fts.enabled ? f_sensor_[k] : std::numeric_limits<double>::quiet_NaN();
-    s->f_true_n[k] = f_true_[k];
+    s->f_main_n[k] = state_.f_main_n[k];
+    s->f_shadow_n[k] = state_.f_shadow_n[k];
+    s->f_sensor_n[k] = config_.fts.enabled ? state_.f_sensor_n[k] : std::numeric_limits<double>::quiet_NaN();
+    s->f_true_n[k] = state_.f_true_n[k];
   }
   s->cycles = stats_.cycles;
   s->contact_level = static_cast<std::int32_t>(collision_.level());

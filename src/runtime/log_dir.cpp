@@ -233,6 +233,170 @@ bool LogDirectory::writeManifestLocked(std::string* error) {
   return true;
 }
 
+// Room for the run, checked before anything is created (issue 18: exit 2 writes nothing),
+// on the nearest directory that exists.
+bool LogDirectory::checkFreeSpace(const std::string& path, std::uint64_t expected_log_bytes, std::string* error) {
+  std::string probe = path;
+  struct statvfs vfs;
+  while (::statvfs(probe.c_str(), &vfs) != 0) {
+    const auto slash = probe.find_last_of('/');
+    if (slash == std::string::npos) {
+      probe = ".";
+    } else {
+      probe = slash == 0 ? "/" : probe.substr(0, slash);
+    }
+    if (probe == "." || probe == "/") {
+      if (::statvfs(probe.c_str(), &vfs) != 0) vfs.f_bavail = 0;
+      break;
+    }
+  }
+  const std::uint64_t reserve = reserveBytes(ReserveSlot::kLearnedParams) + reserveBytes(ReserveSlot::kSummary) +
+                                reserveBytes(ReserveSlot::kFaultRing);
+  const std::uint64_t free_bytes = static_cast<std::uint64_t>(vfs.f_bavail) * vfs.f_frsize;
+  if (free_bytes >= expected_log_bytes + reserve) return true;
+  char msg[256];
+  std::snprintf(msg, sizeof msg,
+                ": %.1f MiB free, the run needs about %.1f MiB (logs %.1f MiB, %.1f MiB reserved for the learned "
+                "parameters, summary and flight recorder); free space, lower run.control_log_rate_hz or choose "
+                "another --log-dir",
+                free_bytes / 1048576.0, (expected_log_bytes + reserve) / 1048576.0, expected_log_bytes / 1048576.0,
+                reserve / 1048576.0);
+  *error = path + msg;
+  return false;
+}
+
+// The directory (made if missing), opened and locked: the lock is the directory's own
+// flock, no file to truncate or to be hard-linked. The descriptor, or -1 with the reason.
+int LogDirectory::openAndLock(const std::string& path, std::string* error) {
+  const std::string made = makeDirectories(path);
+  if (!made.empty()) {
+    *error = made;
+    return -1;
+  }
+  const int fd = ::open(path.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) {
+    *error = path + ": cannot open the log directory: " + errnoText(errno);
+    return -1;
+  }
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    std::string pid;
+    readManifest(fd, &pid);
+    ::close(fd);
+    *error = path + ": another armd run" + (pid.empty() ? "" : " (pid " + pid + ")") +
+             " is writing into this log directory";
+    return -1;
+  }
+  return fd;
+}
+
+// The names of an earlier run's outputs in the directory, sorted.
+bool LogDirectory::listEarlierOutputs(std::vector<std::string>* earlier, std::string* error) {
+  const int scan_fd = ::dup(dir_fd_);
+  DIR* d = scan_fd >= 0 ? ::fdopendir(scan_fd) : nullptr;
+  if (!d) {
+    if (scan_fd >= 0) ::close(scan_fd);
+    *error = path_ + ": cannot list the log directory: " + errnoText(errno);
+    return false;
+  }
+  for (const dirent* e; (e = ::readdir(d)) != nullptr;) {
+    if (isRunOutput(e->d_name)) earlier->push_back(e->d_name);
+  }
+  ::closedir(d);
+  std::sort(earlier->begin(), earlier->end());
+  return true;
+}
+
+// Everything is checked before anything is touched: each earlier output is what the
+// earlier run's manifest says it wrote, and so is each generation already in previous/
+// that a learned-parameter file would be moved onto. Opens previous/ when one moves.
+bool LogDirectory::checkEarlierOutputs(const std::vector<std::string>& earlier, const std::vector<Entry>& before,
+                                       int* previous_fd, std::string* error) {
+  bool moves = false;
+  for (const std::string& name : earlier) {
+    if (!matchesManifest(dir_fd_, name, before)) {
+      *error = path_ + "/" + name + ": has the name of an armd output but is not what an earlier armd run left here " +
+               "(not in " + kManifestName + ", or changed since); nothing was removed: move it away yourself or " +
+               "choose another --log-dir";
+      return false;
+    }
+    moves = moves || isLearnedParams(name);
+  }
+  if (!moves) return true;
+  if (::mkdirat(dir_fd_, kPreviousDir, 0755) != 0 && errno != EEXIST) {
+    *error = path_ + "/" + kPreviousDir + ": cannot create: " + errnoText(errno);
+    return false;
+  }
+  *previous_fd = ::openat(dir_fd_, kPreviousDir, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+  if (*previous_fd < 0) {
+    *error = path_ + "/" + kPreviousDir + ": cannot open as a directory: " + errnoText(errno);
+    return false;
+  }
+  for (const std::string& name : earlier) {
+    const std::string target = std::string(kPreviousDir) + "/" + name;
+    struct stat st;
+    if (isLearnedParams(name) && ::fstatat(*previous_fd, name.c_str(), &st, AT_SYMLINK_NOFOLLOW) == 0 &&
+        !matchesManifest(dir_fd_, target, before)) {
+      *error = path_ + "/" + target + ": is not the generation an earlier armd run moved there; nothing was " +
+               "removed: move it away yourself or choose another --log-dir";
+      return false;
+    }
+  }
+  return true;
+}
+
+// --replace, once checked: the earlier generations in previous/ stay in the manifest, the
+// learned parameters move into previous/, every other earlier output is removed.
+bool LogDirectory::replaceEarlierLocked(const std::vector<std::string>& earlier, const std::vector<Entry>& before,
+                                        int previous_fd, std::string* error) {
+  for (const Entry& e : before) {
+    if (e.name.rfind(std::string(kPreviousDir) + "/", 0) == 0 && matchesManifest(dir_fd_, e.name, before)) {
+      manifest_.push_back(e);
+    }
+  }
+  for (const std::string& name : earlier) {
+    if (isLearnedParams(name)) {
+      if (::renameat(dir_fd_, name.c_str(), previous_fd, name.c_str()) != 0) {
+        *error = path_ + "/" + name + ": cannot move into " + kPreviousDir + "/: " + errnoText(errno);
+        return false;
+      }
+      forgetLocked(std::string(kPreviousDir) + "/" + name);
+      noteLocked(std::string(kPreviousDir) + "/" + name, false);
+      replaced_.push_back("moved " + name + " to " + kPreviousDir + "/" + name);
+    } else {
+      if (::unlinkat(dir_fd_, name.c_str(), 0) != 0 && errno != ENOENT) {
+        *error = path_ + "/" + name + ": cannot remove the earlier run's file: " + errnoText(errno);
+        return false;
+      }
+      replaced_.push_back("removed " + name);
+    }
+  }
+  if (!earlier.empty()) ::fsync(dir_fd_);
+  return true;
+}
+
+// The space reserves for the files a run writes at its end (learned parameters, summary,
+// flight recorder), so that a full disk cannot lose them.
+bool LogDirectory::createReservesLocked(std::string* error) {
+  const std::string me = std::to_string(::getpid());
+  const char* slot_names[kReserveSlots] = {"learned_params", "summary", "fault_ring"};
+  for (int s = 0; s < kReserveSlots; ++s) {
+    Reserve& r = reserves_[s];
+    r.temp_name = std::string(kReservePrefix) + slot_names[s] + "." + me;
+    r.fd = ::openat(dir_fd_, r.temp_name.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (r.fd < 0) {
+      *error = path_ + "/" + r.temp_name + ": cannot create: " + errnoText(errno);
+      return false;
+    }
+    noteLocked(r.temp_name, true);
+    const int rc = ::posix_fallocate(r.fd, 0, static_cast<off_t>(reserveBytes(static_cast<ReserveSlot>(s))));
+    if (rc != 0) {
+      *error = path_ + ": cannot reserve space for the " + slot_names[s] + ": " + errnoText(rc);
+      return false;
+    }
+  }
+  return true;
+}
+
 bool LogDirectory::open(const std::string& path, bool replace, std::uint64_t expected_log_bytes, std::string* error) {
   if (path.empty()) {
     *error = "log directory: empty path";
@@ -244,75 +408,15 @@ bool LogDirectory::open(const std::string& path, bool replace, std::uint64_t exp
     *error = untrusted;
     return false;
   }
-  // Room for the run, checked before anything is created (issue 18: exit 2 writes nothing),
-  // on the nearest directory that exists.
-  {
-    std::string probe = path;
-    struct statvfs vfs;
-    while (::statvfs(probe.c_str(), &vfs) != 0) {
-      const auto slash = probe.find_last_of('/');
-      if (slash == std::string::npos) {
-        probe = ".";
-      } else {
-        probe = slash == 0 ? "/" : probe.substr(0, slash);
-      }
-      if (probe == "." || probe == "/") {
-        if (::statvfs(probe.c_str(), &vfs) != 0) vfs.f_bavail = 0;
-        break;
-      }
-    }
-    const std::uint64_t reserve = reserveBytes(ReserveSlot::kLearnedParams) + reserveBytes(ReserveSlot::kSummary) +
-                                  reserveBytes(ReserveSlot::kFaultRing);
-    const std::uint64_t free_bytes = static_cast<std::uint64_t>(vfs.f_bavail) * vfs.f_frsize;
-    if (free_bytes < expected_log_bytes + reserve) {
-      char msg[256];
-      std::snprintf(msg, sizeof msg,
-                    ": %.1f MiB free, the run needs about %.1f MiB (logs %.1f MiB, %.1f MiB reserved for the learned "
-                    "parameters, summary and flight recorder); free space, lower run.control_log_rate_hz or choose "
-                    "another --log-dir",
-                    free_bytes / 1048576.0, (expected_log_bytes + reserve) / 1048576.0,
-                    expected_log_bytes / 1048576.0, reserve / 1048576.0);
-      *error = path + msg;
-      return false;
-    }
-  }
-  const std::string made = makeDirectories(path);
-  if (!made.empty()) {
-    *error = made;
-    return false;
-  }
-  const int fd = ::open(path.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd < 0) {
-    *error = path + ": cannot open the log directory: " + errnoText(errno);
-    return false;
-  }
-  // The lock is the directory's own flock: no file to truncate or to be hard-linked.
-  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
-    std::string pid;
-    readManifest(fd, &pid);
-    ::close(fd);
-    *error = path + ": another armd run" + (pid.empty() ? "" : " (pid " + pid + ")") +
-             " is writing into this log directory";
-    return false;
-  }
+  if (!checkFreeSpace(path, expected_log_bytes, error)) return false;
+  const int fd = openAndLock(path, error);
+  if (fd < 0) return false;
   std::lock_guard<std::mutex> lock(mutex_);
   dir_fd_ = fd;
-
   // An earlier run's outputs: refused, or (--replace) checked against its manifest and then
   // removed or moved before anything new is written.
   std::vector<std::string> earlier;
-  const int scan_fd = ::dup(dir_fd_);
-  DIR* d = scan_fd >= 0 ? ::fdopendir(scan_fd) : nullptr;
-  if (!d) {
-    if (scan_fd >= 0) ::close(scan_fd);
-    *error = path + ": cannot list the log directory: " + errnoText(errno);
-    return false;
-  }
-  for (const dirent* e; (e = ::readdir(d)) != nullptr;) {
-    if (isRunOutput(e->d_name)) earlier.push_back(e->d_name);
-  }
-  ::closedir(d);
-  std::sort(earlier.begin(), earlier.end());
+  if (!listEarlierOutputs(&earlier, error)) return false;
   if (!earlier.empty() && !replace) {
     std::string list;
     for (std::size_t i = 0; i < earlier.size() && i < 4; ++i) list += (i ? ", " : "") + earlier[i];
@@ -329,80 +433,11 @@ bool LogDirectory::open(const std::string& path, bool replace, std::uint64_t exp
       if (*fd >= 0) ::close(*fd);
     }
   } close_previous{&previous_fd};
-  bool moves = false;
-  for (const std::string& name : earlier) {  // everything is checked before anything is touched
-    if (!matchesManifest(dir_fd_, name, before)) {
-      *error = path + "/" + name + ": has the name of an armd output but is not what an earlier armd run left here " +
-               "(not in " + kManifestName + ", or changed since); nothing was removed: move it away yourself or " +
-               "choose another --log-dir";
-      return false;
-    }
-    moves = moves || isLearnedParams(name);
-  }
-  if (moves) {
-    if (::mkdirat(dir_fd_, kPreviousDir, 0755) != 0 && errno != EEXIST) {
-      *error = path + "/" + kPreviousDir + ": cannot create: " + errnoText(errno);
-      return false;
-    }
-    previous_fd = ::openat(dir_fd_, kPreviousDir, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
-    if (previous_fd < 0) {
-      *error = path + "/" + kPreviousDir + ": cannot open as a directory: " + errnoText(errno);
-      return false;
-    }
-    for (const std::string& name : earlier) {
-      const std::string target = std::string(kPreviousDir) + "/" + name;
-      struct stat st;
-      if (isLearnedParams(name) && ::fstatat(previous_fd, name.c_str(), &st, AT_SYMLINK_NOFOLLOW) == 0 &&
-          !matchesManifest(dir_fd_, target, before)) {
-        *error = path + "/" + target + ": is not the generation an earlier armd run moved there; nothing was " +
-                 "removed: move it away yourself or choose another --log-dir";
-        return false;
-      }
-    }
-  }
-  for (const Entry& e : before) {  // earlier generations that stay
-    if (e.name.rfind(std::string(kPreviousDir) + "/", 0) == 0 && matchesManifest(dir_fd_, e.name, before)) {
-      manifest_.push_back(e);
-    }
-  }
-  for (const std::string& name : earlier) {
-    if (isLearnedParams(name)) {
-      if (::renameat(dir_fd_, name.c_str(), previous_fd, name.c_str()) != 0) {
-        *error = path + "/" + name + ": cannot move into " + kPreviousDir + "/: " + errnoText(errno);
-        return false;
-      }
-      forgetLocked(std::string(kPreviousDir) + "/" + name);
-      noteLocked(std::string(kPreviousDir) + "/" + name, false);
-      replaced_.push_back("moved " + name + " to " + kPreviousDir + "/" + name);
-    } else {
-      if (::unlinkat(dir_fd_, name.c_str(), 0) != 0 && errno != ENOENT) {
-        *error = path + "/" + name + ": cannot remove the earlier run's file: " + errnoText(errno);
-        return false;
-      }
-      replaced_.push_back("removed " + name);
-    }
-  }
-  if (!earlier.empty()) ::fsync(dir_fd_);
+  if (!checkEarlierOutputs(earlier, before, &previous_fd, error)) return false;
+  if (!replaceEarlierLocked(earlier, before, previous_fd, error)) return false;
   owns_manifest_ = true;  // the earlier run's manifest is read and its files dealt with
   if (!writeManifestLocked(error)) return false;
-
-  const std::string me = std::to_string(::getpid());
-  const char* slot_names[kReserveSlots] = {"learned_params", "summary", "fault_ring"};
-  for (int s = 0; s < kReserveSlots; ++s) {
-    Reserve& r = reserves_[s];
-    r.temp_name = std::string(kReservePrefix) + slot_names[s] + "." + me;
-    r.fd = ::openat(dir_fd_, r.temp_name.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
-    if (r.fd < 0) {
-      *error = path + "/" + r.temp_name + ": cannot create: " + errnoText(errno);
-      return false;
-    }
-    noteLocked(r.temp_name, true);
-    const int rc = ::posix_fallocate(r.fd, 0, static_cast<off_t>(reserveBytes(static_cast<ReserveSlot>(s))));
-    if (rc != 0) {
-      *error = path + ": cannot reserve space for the " + slot_names[s] + ": " + errnoText(rc);
-      return false;
-    }
-  }
+  if (!createReservesLocked(error)) return false;
   return writeManifestLocked(error);
 }
 

@@ -1,7 +1,11 @@
 // One control cycle, the same code in virtual time and on the real-time thread, as its
-// stages: read -> state -> force estimation -> control -> safety -> write -> record.
-// It only controls: what a run achieved is scored on the logger side (src/scoring) from
-// the records it streams.
+// stages: read -> state -> plan -> force estimation -> control -> safety -> write -> record.
+// What the arm is doing is the mode machine's (mode_machine.hpp): the stages tell it what
+// they saw and ask it which gains, which law and whether to adapt; operator commands are
+// admitted there. The state stage fills one RobotState per cycle, the control stage runs a
+// ControlLaw on it (control_law.hpp), and every record is cut from that state. It only
+// controls: what a run achieved is scored on the logger side (src/scoring) from the
+// records it streams.
 // configure() and start() may allocate and fail; step() is noexcept and allocation-free.
 #pragma once
 
@@ -10,6 +14,7 @@
 #include "armd/core/adaptive_controller.hpp"
 #include "armd/core/admittance.hpp"
 #include "armd/core/collision_detector.hpp"
+#include "armd/core/control_law.hpp"
 #include "armd/core/counter_unwrap.hpp"
 #include "armd/core/force_estimation.hpp"
 #include "armd/core/joint_state_estimator.hpp"
@@ -146,7 +151,9 @@ class ControlCycle {
   const ResidualEstimator& residualEstimator() const { return residual_; }
 
   // The latest force estimates [N], world frame (zero when the estimator is off).
-  const Vec3& forceEstimate() const { return f_main_; }
+  const Vec3& forceEstimate() const { return state_.f_main_n; }
+  // This cycle's state record (the last step's between steps).
+  const RobotState& robotState() const { return state_; }
 
   // The last kFlightRecorderS of cycles, every cycle (fault_ring.csv); read it only while
   // step() is not running.
@@ -159,20 +166,20 @@ class ControlCycle {
   const DeadlinePolicy& sampleDeadlines() const { return sample_deadlines_; }
 
  private:
-  // One cycle's values, handed from stage to stage.
+  // One cycle's values, handed from stage to stage, beside state_ (the RobotState).
   struct CycleFrame {
     RawInputs in;
-    Vec2 q = Vec2::Zero(), dt = Vec2::Zero(), tau_meas = Vec2::Zero();
-    JointAngles angles{Vec2::Zero()};  // the state estimate's q with its sines and cosines, once per cycle
-    Mat32 jacobian = Mat32::Zero();    // (3-2) at that q
-    TrajectorySample traj;          // the plan's (or a reaction's) nominal
-    DesiredState desired;           // what the controller tracks (after the admittance loop)
-    bool adapting = false;
-    ControlMode mode = ControlMode::kTest;
-    ControlOutput out;
+    Vec2 q_read = Vec2::Zero();  // the counters' angles, before the state estimate (soft limits)
+    TrajectorySample traj;       // the plan's (or a reaction's) nominal
+    Reference reference;         // what the law tracks (after the admittance loop), gains, adaptation
+    ControlOutput out;           // the command
     Vec2 volts = Vec2::Zero();
     bool clamped = false;
   };
+  bool configureEstimators(std::string* error);
+  void configureStreams();
+  void configureRetrain();
+  bool configureCollision(std::string* error);
   CycleStatus stepOnce() noexcept;
   CycleStatus readInputs(CycleFrame* f) noexcept;
   CycleStatus estimateState(CycleFrame* f) noexcept;
@@ -196,7 +203,7 @@ class ControlCycle {
   void checkComplyBounds() noexcept;  // collision.comply's drift and time limits
   void brakeMeasuredToHold() noexcept;  // from where the arm is and how it moves
   Vec2 retreatTarget(const Vec2& q) const noexcept;
-  ControlOutput complyOutput(const JointState& state) const noexcept;
+  bool dithered(const CycleFrame& f) const noexcept;
   void record(const DesiredState& d, const DesiredState& nominal, const ControlOutput& out, const Vec2& volts,
               const Vec2& tau_meas, bool adapting) noexcept;
 
@@ -205,6 +212,10 @@ class ControlCycle {
   SpscQueue<ControlRecord>& control_log_;
   SpscQueue<ParamsRecord>& params_log_;
   AdaptiveController controller_;
+  AdaptiveLaw adaptive_law_;   // the laws behind the seam (control_law.hpp), over controller_
+  ComplyLaw comply_law_;
+  DitherModifier dither_;
+  RobotState state_;           // this cycle's: every record is cut from it
   JointStateEstimator estimator_;
   TrajectoryGenerator trajectory_;
   CounterUnwrapper unwrap_[kJoints];
@@ -245,8 +256,6 @@ class ControlCycle {
   std::uint64_t score_every_ = 3;
   Vec2 tau_residual_ = Vec2::Zero(), tau_momentum_ = Vec2::Zero();
   EstimateStages stages_main_, stages_shadow_;
-  Vec3 f_main_ = Vec3::Zero(), f_shadow_ = Vec3::Zero();
-  Vec3 f_sensor_ = Vec3::Zero(), f_true_ = Vec3::Zero();
 
   // Collisions (issue 19).
   MomentumObserver detect_observer_;  // K_O collision.observer_gain_per_s, never held

@@ -87,6 +87,15 @@ class LogDirectory {
   void noteLocked(const std::string& name, bool growing);
   void forgetLocked(const std::string& name);
   bool writeManifestLocked(std::string* error);
+  // open()'s stages (each under mutex_ once the directory is locked).
+  static bool checkFreeSpace(const std::string& path, std::uint64_t expected_log_bytes, std::string* error);
+  static int openAndLock(const std::string& path, std::string* error);
+  bool listEarlierOutputs(std::vector<std::string>* earlier, std::string* error);
+  bool checkEarlierOutputs(const std::vector<std::string>& earlier, const std::vector<Entry>& before, int* previous_fd,
+                           std::string* error);
+  bool replaceEarlierLocked(const std::vector<std::string>& earlier, const std::vector<Entry>& before, int previous_fd,
+                            std::string* error);
+  bool createReservesLocked(std::string* error);
   bool writeAtomicLocked(const std::string& name, const std::string& content, std::string* error);
 
   std::string path_;
