@@ -57,6 +57,7 @@ target_compile_definitions(armd_core PUBLIC EIGEN_MPL2_ONLY)
 add_library(armd_runtime STATIC
   src/runtime/config.cpp
   src/runtime/yaml_reader.cpp
+  src/runtime/config_extends.cpp
   src/runtime/learned_params.cpp
   src/runtime/control_cycle.cpp
   src/runtime/outputs.cpp

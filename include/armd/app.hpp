@@ -25,6 +25,7 @@ enum class CliCommand {
   kZero,  // armd zero --config FILE: every output to 0 V, then exit
   kProbe, // armd probe --config FILE: counters and up/down lines read while turned by hand
   kIdentify,  // armd identify RUN_DIR: offline weighted least squares on a logged run
+  kConfigPrint,  // armd config --print FILE... [--set K=V]: the composed effective configuration
   kHelp,
   kVersion,
 };
@@ -67,6 +68,12 @@ int runControlClient(const CliOptions& options);
 // armd zero / armd probe on the configured backend (docs/rig.md); the exit code.
 int runZero(const CliOptions& options);
 int runProbe(const CliOptions& options);
+
+// armd config --print FILE... [--set K=V ...]: composes and validates the configuration as
+// a run does (not the machine: devices, privileges, the socket, params.load's file), prints
+// the effective YAML (what effective_config.yaml would hold) on stdout; 0, or 2 with the
+// run's message.
+int runConfigPrint(const CliOptions& options);
 
 // armd identify RUN_DIR: prints the identified parameters, writes RUN_DIR/identified.json;
 // 0, 2 (a missing or corrupt input), 5 (identified.json not written) or 1.

@@ -2,6 +2,7 @@
 // open (backend, log directory), run (virtual or real-time clock), summarise.
 #include "armd/app.hpp"
 
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <stdlib.h>
 #include <grp.h>
@@ -10,6 +11,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <climits>
+#include <cstdio>
 #include <cerrno>
 #include <cstring>
 #include <memory>
@@ -123,11 +125,31 @@ void checkRealtimeSetup(const RunContext& ctx) {
   }
 }
 
-// Everything that can be rejected before anything is written or moved. Throws ConfigError.
-void prepare(const CliOptions& options, RunContext* ctx) {
+// The configuration itself: composed, validated, the backend's sections read, the plan
+// analysed. What armd config --print checks. Throws ConfigError.
+void prepareConfiguration(const CliOptions& options, RunContext* ctx) {
   if (options.config_paths.empty()) throw ConfigError("no configuration given: use --config FILE");
   loadConfig(options.config_paths, options.overrides, &ctx->loaded);
   ctx->backend = readBackend(&ctx->loaded);
+  const Config& cfg = ctx->loaded.config;
+  ctx->plan = analyzePlan(cfg);
+  if (!ctx->plan.errors.empty()) {
+    throw ConfigError(ctx->loaded.source.fileOf("trajectory.phases") + ": trajectory: " + ctx->plan.errors.front());
+  }
+  // The virtual clock has nobody to stop a phase that runs until stopped: it would write
+  // logs as fast as the CPU allows (1.3 GB in 120 s). run.max_duration_s bounds it.
+  const int last = cfg.plan.count - 1;
+  if (!cfg.realtime_clock && last >= 0 && cfg.plan.phases[last].duration_s == kUntilStopped &&
+      !(cfg.run.max_duration_s > 0.0)) {
+    throw ConfigError(ctx->loaded.source.fileOf("trajectory.phases") + ": trajectory.phases." + std::to_string(last) +
+                      " (" + cfg.phase_names[last] + "): runs until stopped, which never comes on the virtual clock; "
+                      "set run.max_duration_s (or use a real-time clock)");
+  }
+}
+
+// Everything that can be rejected before anything is written or moved. Throws ConfigError.
+void prepare(const CliOptions& options, RunContext* ctx) {
+  prepareConfiguration(options, ctx);
   const Config& cfg = ctx->loaded.config;
   if (!cfg.params.load.empty()) {
     ctx->learned = loadLearnedParams(cfg.params.load);
@@ -139,23 +161,10 @@ void prepare(const CliOptions& options, RunContext* ctx) {
     if (!beyond.empty()) throw ConfigError(cfg.params.load + ": a_hat: " + beyond);
     ctx->has_learned = true;
   }
-  ctx->plan = analyzePlan(cfg);
-  if (!ctx->plan.errors.empty()) {
-    throw ConfigError(ctx->loaded.source.fileOf("trajectory.phases") + ": trajectory: " + ctx->plan.errors.front());
-  }
   ctx->log_dir = options.log_dir.empty() ? cfg.run.log_dir : options.log_dir;
   const std::string unsafe = unsafeTextReason(ctx->log_dir);
   if (!unsafe.empty()) {
     throw ConfigError("--log-dir: " + unsafe + " in '" + printableText(ctx->log_dir) + "'; only printable text is accepted");
-  }
-  // The virtual clock has nobody to stop a phase that runs until stopped: it would write
-  // logs as fast as the CPU allows (1.3 GB in 120 s). run.max_duration_s bounds it.
-  const int last = cfg.plan.count - 1;
-  if (!cfg.realtime_clock && last >= 0 && cfg.plan.phases[last].duration_s == kUntilStopped &&
-      !(cfg.run.max_duration_s > 0.0)) {
-    throw ConfigError(ctx->loaded.source.fileOf("trajectory.phases") + ": trajectory.phases." + std::to_string(last) +
-                      " (" + cfg.phase_names[last] + "): runs until stopped, which never comes on the virtual clock; "
-                      "set run.max_duration_s (or use a real-time clock)");
   }
   ctx->replace_outputs = options.replace_outputs;
   ctx->loaded.source.effective["run"]["log_dir"] = ctx->log_dir;
@@ -178,19 +187,26 @@ std::uint64_t expectedLogBytes(const Config& cfg, const PlanReport& plan) {
   return static_cast<std::uint64_t>(bytes);
 }
 
-// Throws ConfigError (before motion: exit 2).
-void writeEffectiveConfig(const RunContext& ctx, LogDirectory& dir) {
+// effective_config.yaml's text: every file composed, in order (extends included), then
+// every value the run uses.
+std::string effectiveConfigText(const RunContext& ctx) {
   YAML::Emitter e;
   e.SetDoublePrecision(17);
   std::string files;
   for (std::size_t i = 0; i < ctx.loaded.config.source_files.size(); ++i) {
     files += "\n  " + std::to_string(i + 1) + ". " + ctx.loaded.config.source_files[i];
   }
-  e << YAML::Comment("effective configuration of this run, composed of these files in order (each later one "
-                     "overrides the earlier ones key by key), with defaults and --set applied:" + files);
+  e << YAML::Comment("effective configuration of this run, composed of these files in order (each file after the "
+                     "files it extends; each later one overrides the earlier ones key by key), with defaults and "
+                     "--set applied:" + files);
   e << ctx.loaded.source.effective;
+  return std::string(e.c_str()) + "\n";
+}
+
+// Throws ConfigError (before motion: exit 2).
+void writeEffectiveConfig(const RunContext& ctx, LogDirectory& dir) {
   std::string error;
-  if (!dir.writeAtomic("effective_config.yaml", std::string(e.c_str()) + "\n", &error)) throw ConfigError(error);
+  if (!dir.writeAtomic("effective_config.yaml", effectiveConfigText(ctx), &error)) throw ConfigError(error);
 }
 
 // Real-time privileges and the command socket, checked before anything is written.
@@ -368,6 +384,31 @@ void logPlan(const PlanReport& plan) {
 }
 
 }  // namespace
+
+int runConfigPrint(const CliOptions& options) {
+  // stdout holds the YAML only: messages go to stderr while this runs.
+  struct StderrLogger {
+    std::shared_ptr<spdlog::logger> previous = spdlog::default_logger();
+    StderrLogger() {
+      auto sink = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
+      spdlog::set_default_logger(std::make_shared<spdlog::logger>("armd-config", sink));
+      spdlog::set_pattern("%Y-%m-%d %H:%M:%S.%e [%^%l%$] %v");
+    }
+    ~StderrLogger() { spdlog::set_default_logger(previous); }
+  } stderr_logger;
+  RunContext ctx;
+  try {
+    prepareConfiguration(options, &ctx);
+  } catch (const ConfigError& e) {
+    spdlog::error("{}", e.what());
+    return kExitConfig;
+  } catch (const std::exception& e) {
+    spdlog::error("internal error while reading the configuration: {}", e.what());
+    return kExitInternal;
+  }
+  std::fputs(effectiveConfigText(ctx).c_str(), stdout);
+  return std::fflush(stdout) == 0 ? kExitCompleted : kExitOutput;
+}
 
 int runArmd(const CliOptions& options) {
   spdlog::set_pattern("%Y-%m-%d %H:%M:%S.%e [%^%l%$] %v");

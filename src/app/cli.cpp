@@ -17,7 +17,9 @@ struct Parser {
   CLI::App* zero = nullptr;
   CLI::App* probe = nullptr;
   CLI::App* identify = nullptr;
+  CLI::App* config = nullptr;
   bool version = false;
+  bool config_print = false;
 
   explicit Parser(CliOptions* o) {
     app.set_help_flag("-h,--help", "print this help and exit");
@@ -96,12 +98,28 @@ struct Parser {
     identify->add_option("--torque", o->identify_torque, "the torque fitted: cmd (tau_cmd) or measured (tau_measured)")
         ->capture_default_str()
         ->check(CLI::IsMember({"cmd", "measured"}));
+    addConfigCommand(o);
     app.require_subcommand(0, 1);
     app.footer(
         "exit codes: 0 completed, 1 internal error, 2 usage/config error, 3 hardware error,\n"
         "            4 safety stop, 5 completed but an output could not be written (disk full,\n"
         "            I/O error: see summary.json), 130/143 (129/131) stopped by SIGINT/SIGTERM\n"
         "            (SIGHUP/SIGQUIT) after a safe stop");
+  }
+
+  void addConfigCommand(CliOptions* o) {
+    config = app.add_subcommand("config",
+                                "compose FILE... as a run would (each file after the files it extends, later files "
+                                "overriding earlier ones, then --set), validate it and print the effective "
+                                "configuration as YAML (effective_config.yaml's content); exit 0, or 2 with the "
+                                "run's message");
+    config->add_flag("--print", config_print, "print the effective configuration (the only action)")->required();
+    config->add_option("files", o->config_paths, "the configuration files, in order")
+        ->type_name("FILE")
+        ->required();
+    config->add_option("--set", o->overrides, "override one configuration value (repeatable)")
+        ->type_name("K=V")
+        ->allow_extra_args(false);
   }
 };
 
@@ -145,6 +163,10 @@ bool parseCommandLine(int argc, char** argv, CliOptions* o, std::string* error) 
     o->command = CliCommand::kIdentify;
     return true;
   }
+  if (p.config->parsed()) {
+    o->command = CliCommand::kConfigPrint;
+    return true;
+  }
   if (o->config_paths.empty()) {
     *error = "no configuration given: use --config FILE";
     return false;
@@ -181,6 +203,7 @@ int armdMain(int argc, char** argv) {
     case CliCommand::kZero: return runZero(options);
     case CliCommand::kProbe: return runProbe(options);
     case CliCommand::kIdentify: return runIdentify(options);
+    case CliCommand::kConfigPrint: return runConfigPrint(options);
     case CliCommand::kRun: break;
   }
   return runArmd(options);

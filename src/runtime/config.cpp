@@ -10,6 +10,8 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "armd/runtime/config_extends.hpp"
+
 namespace armd {
 
 namespace {
@@ -558,17 +560,23 @@ void loadConfig(const std::string& path, const std::vector<std::string>& overrid
   loadConfig(std::vector<std::string>{path}, overrides, out);
 }
 
+// "a.yaml + b.yaml": the files as given (--config), without the files they extend.
+static std::string joinedPaths(const std::vector<std::string>& paths) {
+  std::string out;
+  for (const std::string& p : paths) out += (out.empty() ? "" : " + ") + p;
+  return out;
+}
+
 void composeConfigTree(const std::vector<std::string>& paths, const std::vector<std::string>& overrides,
                        LoadedConfig* out) {
   if (paths.empty()) throw ConfigError("no configuration given: use --config FILE");
   out->source = ConfigSource{};
-  out->source.files = paths;
-  // Composition (issue 17): each later file overrides the earlier ones key by key.
-  out->root = loadYamlFile(paths.front());
-  for (std::size_t i = 1; i < paths.size(); ++i) {
-    const YAML::Node overlay = loadYamlFile(paths[i]);
-    mergeOverlay(out->root, overlay, static_cast<int>(i), out->source);
-  }
+  // Composition (issue 17): each later file overrides the earlier ones key by key; the
+  // files a file extends come before it (issue 27).
+  const std::vector<ComposedFile> files = expandExtends(paths);
+  for (const ComposedFile& f : files) out->source.files.push_back(f.path);
+  out->root = files.front().root;
+  for (std::size_t i = 1; i < files.size(); ++i) mergeOverlay(out->root, files[i].root, static_cast<int>(i), out->source);
   for (const std::string& o : overrides) applyOverride(out->root, o, out->source);
   out->comedi_node = YAML::Node();
   if (out->root["hal"] && out->root["hal"].IsMap()) out->comedi_node = out->root["hal"]["comedi"];
@@ -576,7 +584,6 @@ void composeConfigTree(const std::vector<std::string>& paths, const std::vector<
 
 void loadConfig(const std::vector<std::string>& paths, const std::vector<std::string>& overrides, LoadedConfig* out) {
   composeConfigTree(paths, overrides, out);
-  const std::string path = out->source.fileList();
 
   Config& cfg = out->config;
   {
@@ -585,8 +592,8 @@ void loadConfig(const std::vector<std::string>& paths, const std::vector<std::st
     Config defaults;
     std::swap(cfg, defaults);
   }
-  cfg.source_file = path;
-  cfg.source_files = paths;
+  cfg.source_file = joinedPaths(paths);
+  cfg.source_files = out->source.files;
   YamlSection top(out->source, out->root, "", out->source.effective);
   const int version = top.integer("armd_config", kConfigSchemaVersion, Range::between(1, 1000));
   if (version != kConfigSchemaVersion) {

@@ -355,7 +355,7 @@ void mergeMap(YAML::Node base, const YAML::Node& overlay, const std::string& pat
       throw ConfigError(file + ":" + std::to_string(it->first.Mark().line + 1) + ": " + printableText(dotted) +
                         ": empty here, but a map of keys in " + source.fileOf(dotted) + ":" +
                         std::to_string(existing.Mark().line + 1) +
-                        " (a later --config merges into a map; it cannot empty it: give the keys to change)");
+                        " (a later file merges into a map; it cannot empty it: give the keys to change)");
     }
     if (existing && !existing.IsNull() && !value.IsNull()) {
       if (existing.IsMap() && value.IsMap()) {
@@ -367,7 +367,7 @@ void mergeMap(YAML::Node base, const YAML::Node& overlay, const std::string& pat
                           std::to_string(value.Mark().line + 1) + ": " + printableText(dotted) + ": a " +
                           kindName(value) + " here, but a " + kindName(existing) + " in " + source.fileOf(dotted) +
                           ":" + std::to_string(existing.Mark().line + 1) +
-                          " (a later --config replaces a value or list, and merges a map, only with its own kind)");
+                          " (a later file replaces a value or list, and merges a map, only with its own kind)");
       }
     }
     // The overlay's own key node, so that messages about it carry its line.
@@ -481,7 +481,7 @@ YAML::Node parseOneDocument(const std::string& text, const std::string& origin, 
     // --set) to all of them.
     throw ConfigError((is_file ? origin + ":" + std::to_string(anchor->line + 1) : origin) +
                       ": YAML anchors and aliases are not accepted (each value in one place; share settings with "
-                      "a later --config instead)");
+                      "a base file (extends) or a later --config instead)");
   }
   if (second) {
     throw ConfigError((is_file ? origin + ":" + std::to_string(second->line + 1) : origin) +

@@ -161,8 +161,8 @@ struct TelemetrySettings {
 };
 
 struct Config {
-  std::string source_file;                 // the configuration's files, "a.yaml + b.yaml"
-  std::vector<std::string> source_files;   // the same, in order
+  std::string source_file;                 // the files given (--config), "a.yaml + b.yaml"
+  std::vector<std::string> source_files;   // every file composed, in order: the given ones and those they extend
   RunSettings run;
   ArmSettings arm;
   JointStateSettings state;
@@ -195,7 +195,8 @@ struct LoadedConfig {
   YAML::Node mujoco_node;  // `mujoco`, parsed by the MuJoCo backend
 };
 
-// Reads the files (each later one overrides the earlier ones key by key: maps merge, lists
+// Reads the files, each preceded by the files it extends (config_extends.hpp), each later
+// one overriding the earlier ones key by key (maps merge, lists
 // and scalars replace), applies the --set overrides, validates everything but the backend
 // sections (`sim`), which backendSection() hands to the backend's own parser.
 // Throws ConfigError naming file, line and key.

@@ -36,9 +36,9 @@ struct Range {
 };
 
 // Shared by all sections of one configuration, which may be composed of several files
-// (`--config A --config B`: B overrides A key by key).
+// (`--config A --config B`: B overrides A key by key; each file's `extends` before it).
 struct ConfigSource {
-  std::vector<std::string> files;          // paths as given, in order
+  std::vector<std::string> files;          // every file composed, in merge order (extends included)
   std::map<std::string, int> origin;       // dotted key -> index in files of the file that set it
   std::set<std::string> overridden;        // dotted keys set with --set
   YAML::Node effective = YAML::Node(YAML::NodeType::Map);
