@@ -6,39 +6,11 @@
 # 100 N s/m). Without the reflex the test gains press the tool into it.
 # Run: armd --config config/mujoco_collision.yaml
 armd_config: 1
+extends: sim/mujoco.yaml
 
 run:
   name: mujoco_collision
-  rate_hz: 3000
-  dof: two
   log_dir: logs/mujoco_collision
-  control_log_rate_hz: 100
-  params_log_period_s: 20
-
-arm:                                # SPEC 5, Table A.2
-  link_lengths_m: [0.194, 0.259]
-  gear_ratio: [161, 160]
-  encoder_counts_per_motor_rev: [36000, 36000]
-  torque_constant_nm_per_a: [0.0855, 0.0855]
-  current_monitor_a_per_v: [2.0, 2.0]
-  command_a_per_v: [0.5, 0.5]       # 10 V <-> 5 A
-  output_limit_v: [5.0, 5.0]
-  home_position_rad: [-1.1, -3.141592653589793]
-  soft_limit_rad: [1.3089969389957472, 15.707963267948966]   # 75 deg, 5 pi
-
-state_estimation:
-  velocity_smoothing: 0.3
-  glitch_accel_limit_rad_s2: 75
-  glitch_max_rereads: 4
-
-controller:
-  train: {kp: [5000, 5000], kd: [300, 300]}
-  test: {kp: [320000, 210000], kd: [1700, 1700]}
-  deadzone_phi: 0.001
-  gamma: [1000, 10, 1000, 10, 10, 10, 10, 1000, 1000]   # Table A.3: gamma1 = 1000, gamma2 = 10
-  initial_a_hat: [0, 0, 0, 0, 0, 0, 0, 0, 0]
-  rbf: {gamma_c: 3000, h: [10.5, 10.5], k_min: [-20, -20], k_max: [20, 20]}
-  hinge: {enabled: false}
 
 trajectory:
   phases:
@@ -72,15 +44,6 @@ trajectory:
       origin_rad: [-0.6, -3.141592653589793]
       joint1: [{amplitude_rad: 0.4, frequency_hz: 0.05}]
       joint2: [{amplitude_rad: 0.4, frequency_hz: 0.05}]
-
-excitation:
-  significant_parameters: [1, 3, 8, 9]
-  warn_min_eigenvalue: 0.001
-  warn_max_condition: 10000
-
-params:
-  load: ""
-  save: ""
 
 estimator:                          # SPEC 6 (docs/config.md)
   enabled: true
@@ -121,21 +84,7 @@ collision:                          # issue 19 (docs/config.md, "Collisions")
   comply: {damping_nm_s_rad: 5.0}
   adaptation_gate: {source: sensor, holdoff_s: 1.0, sensor_n: 3.0}
 
-hal:
-  backend: mujoco
-
-mujoco:
-  model: config/mujoco/pitch_roll.xml
-  friction: model                   # damping 0.25 N m s/rad, frictionloss 0.25 N m per joint
-
-sim:                                # the sensor path shared with hal.backend sim
-  clock: virtual
-  seed: 1
-  substeps: 1
-  initial_position_rad: [-1.1, -3.141592653589793]
-  encoder: {initial_count: [16770000, 1000]}   # joint 1 rolls over 24 bits early in the run
-  current_monitor: {bits: 12, range_v: 5, noise_std_v: 0.002, gain_error: [0, 0]}
-  dac: {bits: 12, range_v: 10}
+sim:                                # the sensor path is sim/base.yaml's
   external_force:                   # the "hand": world frame, raised-cosine rise and fall
     pushes: []
   wall:                             # across the path: the tool point at 612 s, normal against the motion

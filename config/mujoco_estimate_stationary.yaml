@@ -8,39 +8,11 @@
 #   637 s -z 20 N, 642 s (1,1,1)/sqrt(3) 30 N; each 0.3 s up, 2 s hold, 0.3 s down.
 # Run: armd --config config/mujoco_estimate_stationary.yaml
 armd_config: 1
+extends: sim/mujoco.yaml
 
 run:
   name: mujoco_estimate_stationary
-  rate_hz: 3000
-  dof: two
   log_dir: logs/mujoco_estimate_stationary
-  control_log_rate_hz: 100
-  params_log_period_s: 20
-
-arm:                                # SPEC 5, Table A.2
-  link_lengths_m: [0.194, 0.259]
-  gear_ratio: [161, 160]
-  encoder_counts_per_motor_rev: [36000, 36000]
-  torque_constant_nm_per_a: [0.0855, 0.0855]
-  current_monitor_a_per_v: [2.0, 2.0]
-  command_a_per_v: [0.5, 0.5]       # 10 V <-> 5 A
-  output_limit_v: [5.0, 5.0]
-  home_position_rad: [-1.1, -3.141592653589793]
-  soft_limit_rad: [1.3089969389957472, 15.707963267948966]   # 75 deg, 5 pi
-
-state_estimation:
-  velocity_smoothing: 0.3
-  glitch_accel_limit_rad_s2: 75
-  glitch_max_rereads: 4
-
-controller:
-  train: {kp: [5000, 5000], kd: [300, 300]}
-  test: {kp: [320000, 210000], kd: [1700, 1700]}
-  deadzone_phi: 0.001
-  gamma: [1000, 10, 1000, 10, 10, 10, 10, 1000, 1000]   # Table A.3: gamma1 = 1000, gamma2 = 10
-  initial_a_hat: [0, 0, 0, 0, 0, 0, 0, 0, 0]
-  rbf: {gamma_c: 3000, h: [10.5, 10.5], k_min: [-20, -20], k_max: [20, 20]}
-  hinge: {enabled: false}
 
 trajectory:
   phases:
@@ -72,15 +44,6 @@ trajectory:
       mode: test
       duration_s: 45
 
-excitation:
-  significant_parameters: [1, 3, 8, 9]
-  warn_min_eigenvalue: 0.001
-  warn_max_condition: 10000
-
-params:
-  load: ""
-  save: ""
-
 estimator:                          # SPEC 6 (docs/config.md)
   enabled: true
   main: residual                    # the thesis's estimator feeds the controller ...
@@ -103,21 +66,7 @@ fts:                                # SPEC 7: the simulated JR3 is read and proc
   end_effector_weight_n: 4.2434
   threshold_n: 4.0
 
-hal:
-  backend: mujoco
-
-mujoco:
-  model: config/mujoco/pitch_roll.xml
-  friction: model                   # damping 0.25 N m s/rad, frictionloss 0.25 N m per joint
-
-sim:                                # the sensor path shared with hal.backend sim
-  clock: virtual
-  seed: 1
-  substeps: 1
-  initial_position_rad: [-1.1, -3.141592653589793]
-  encoder: {initial_count: [16770000, 1000]}   # joint 1 rolls over 24 bits early in the run
-  current_monitor: {bits: 12, range_v: 5, noise_std_v: 0.002, gain_error: [0, 0]}
-  dac: {bits: 12, range_v: 10}
+sim:                                # the sensor path is sim/base.yaml's
   external_force:                   # the "hand": world frame, raised-cosine rise and fall
     pushes:
       - {start_s: 612, direction: [1, 0, 0], peak_n: 20, rise_s: 0.3, hold_s: 2.0}

@@ -9,39 +9,11 @@
 #   armd --config config/sim_wall.yaml --set 'compliance.damping_ns_m=[85, 85, 85]'   (zeta = 0.3)
 # Run: armd --config config/sim_wall.yaml
 armd_config: 1
+extends: sim/base.yaml
 
 run:
   name: sim_wall
-  rate_hz: 3000
-  dof: two
   log_dir: logs/sim_wall
-  control_log_rate_hz: 100
-  params_log_period_s: 20
-
-arm:                                # SPEC 5, Table A.2
-  link_lengths_m: [0.194, 0.259]
-  gear_ratio: [161, 160]
-  encoder_counts_per_motor_rev: [36000, 36000]
-  torque_constant_nm_per_a: [0.0855, 0.0855]
-  current_monitor_a_per_v: [2.0, 2.0]
-  command_a_per_v: [0.5, 0.5]       # 10 V <-> 5 A
-  output_limit_v: [5.0, 5.0]
-  home_position_rad: [-1.1, -3.141592653589793]
-  soft_limit_rad: [1.3089969389957472, 15.707963267948966]   # 75 deg, 5 pi
-
-state_estimation:
-  velocity_smoothing: 0.3
-  glitch_accel_limit_rad_s2: 75
-  glitch_max_rereads: 4
-
-controller:
-  train: {kp: [5000, 5000], kd: [300, 300]}
-  test: {kp: [320000, 210000], kd: [1700, 1700]}
-  deadzone_phi: 0.001
-  gamma: [1000, 10, 1000, 10, 10, 10, 10, 1000, 1000]   # Table A.3: gamma1 = 1000, gamma2 = 10
-  initial_a_hat: [0, 0, 0, 0, 0, 0, 0, 0, 0]
-  rbf: {gamma_c: 3000, h: [10.5, 10.5], k_min: [-20, -20], k_max: [20, 20]}
-  hinge: {enabled: false}
 
 trajectory:
   phases:
@@ -79,15 +51,6 @@ trajectory:
       mode: test
       duration_s: 60
 
-excitation:
-  significant_parameters: [1, 3, 8, 9]
-  warn_min_eigenvalue: 0.001
-  warn_max_condition: 10000
-
-params:
-  load: ""
-  save: ""
-
 estimator:                          # SPEC 6 (docs/config.md)
   enabled: true
   main: residual                    # the thesis's estimator feeds the controller ...
@@ -123,22 +86,12 @@ compliance:                         # Chapter 5, (5-1)-(5-8); active only outsid
   ramp_s: 0.5
   soft_limit_margin_rad: 0.05
 
-hal:
-  backend: sim
-
 sim:
-  clock: virtual
-  seed: 1
-  substeps: 1
   computation_delay_cycles: 1       # the rig applies each command one cycle late (docs/rig.md)
   a_true: [1.012, 0.004, 0.974, 0.003, -0.008, 0.003, 0.004, -3.104, 0.219]   # (A-17)
-  initial_position_rad: [-1.1, -3.141592653589793]
   friction:                         # (3-8) on both joints
     joint1: {model: smooth, coulomb_nm: 0.25, velocity_scale_rad_s: 0.15, viscous_nm_s_rad: 0.25}
     joint2: {model: smooth, coulomb_nm: 0.25, velocity_scale_rad_s: 0.15, viscous_nm_s_rad: 0.25}
-  encoder: {initial_count: [16770000, 1000]}   # joint 1 rolls over 24 bits early in the run
-  current_monitor: {bits: 12, range_v: 5, noise_std_v: 0.002, gain_error: [0, 0]}
-  dac: {bits: 12, range_v: 10}
   external_force:                   # the "hand": world frame, raised-cosine rise and fall
     pushes: []
   wall:                             # the plane y = +0.02 m, free space at y > 0.02
