@@ -27,6 +27,7 @@ gtest_discover_tests(armd_identify_tests DISCOVERY_TIMEOUT 60)
 add_executable(armd_runtime_tests
   runtime/test_config.cpp
   runtime/test_config_composition.cpp
+  runtime/test_config_extends.cpp
   runtime/test_rig_workflow.cpp
   runtime/test_identify.cpp
   runtime/test_learned_params.cpp

@@ -30,7 +30,14 @@ fuzz_one() {
   mkdir -p "$corpus" "$artifacts"
   cp -n tests/fuzz/corpus/"$t"/* "$corpus"/ 2> /dev/null || true
   [ -d tests/fuzz/regressions/"$t" ] && cp -n tests/fuzz/regressions/"$t"/* "$corpus"/ 2> /dev/null || true
-  if [ "$t" = config ]; then cp -n config/sim*.yaml "$corpus"/; fi
+  # The shipped sim configs extend config/sim/base.yaml: seeded as armd composes them (one
+  # self-contained document each), where an armd binary is built.
+  local armd=build-san/armd; [ -x "$armd" ] || armd=build/armd
+  if [ "$t" = config ] && [ -x "$armd" ]; then
+    for c in config/sim_*.yaml; do
+      [ -e "$corpus/$(basename "$c")" ] || "$armd" config --print "$c" > "$corpus/$(basename "$c")" 2> /dev/null || true
+    done
+  fi
   ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     build-san/tests/fuzz/fuzz_"$t" -max_total_time="$seconds" -seed="$seed" -timeout=10 -rss_limit_mb=2048 \
     -max_len=65536 -print_final_stats=1 -artifact_prefix="$artifacts"/ "$corpus" > "$log" 2>&1 || rc=$?

@@ -154,7 +154,7 @@ struct BadInput {
 
 TEST(Cli, BadInputExitsTwoNamesTheProblemAndWritesNothing) {
   TempDir dir;
-  const std::string cfg = readFile(test::sourcePath("config/sim_train.yaml"));
+  const std::string cfg = test::shippedConfigText("config/sim_train.yaml");
   test::writeFile(dir / "misspelt.yaml", test::editedConfig("config/sim_train.yaml", "  deadzone_phi:", "  deadzone_phy:"));
   test::writeFile(dir / "type.yaml", test::editedConfig("config/sim_train.yaml", "  rate_hz: 3000", "  rate_hz: [3000]"));
   test::writeFile(dir / "negative.yaml", test::editedConfig("config/sim_train.yaml", "  rate_hz: 3000", "  rate_hz: -3000"));

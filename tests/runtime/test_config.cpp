@@ -99,13 +99,13 @@ TEST(Config, SetOverridesAreValidatedLikeTheFile) {
   EXPECT_EQ(loaded.source.effective["run"]["rate_hz"].as<double>(), 1000.0);
 
   TempDir dir;
-  std::string err = loadError(dir, test::readFile(sourcePath("config/sim_train.yaml")), {"run.rate_hz=-1"});
+  std::string err = loadError(dir, test::shippedConfigText("config/sim_train.yaml"), {"run.rate_hz=-1"});
   EXPECT_NE(err.find("--set run.rate_hz: value -1 out of range"), std::string::npos) << err;
-  err = loadError(dir, test::readFile(sourcePath("config/sim_train.yaml")), {"run.rate=5"});
+  err = loadError(dir, test::shippedConfigText("config/sim_train.yaml"), {"run.rate=5"});
   EXPECT_NE(err.find("--set run.rate: unknown key"), std::string::npos) << err;
-  err = loadError(dir, test::readFile(sourcePath("config/sim_train.yaml")), {"trajectory.phases.7.duration_s=5"});
+  err = loadError(dir, test::shippedConfigText("config/sim_train.yaml"), {"trajectory.phases.7.duration_s=5"});
   EXPECT_NE(err.find("is not an index of the list"), std::string::npos) << err;
-  err = loadError(dir, test::readFile(sourcePath("config/sim_train.yaml")), {"run.rate_hz"});
+  err = loadError(dir, test::shippedConfigText("config/sim_train.yaml"), {"run.rate_hz"});
   EXPECT_NE(err.find("expected dotted.key=value"), std::string::npos) << err;
 }
 
@@ -184,7 +184,7 @@ TEST(Config, DefaultsAreFilledAndRecorded) {
 // 5 V x 0.0855 N m/A x 161 x 0.5 A/V = 34.41 N m (|a8| + |a9|), on joint 2 34.2 N m (|a9|).
 TEST(Config, InitialModelBeyondTheDrivesIsRejected) {
   TempDir dir;
-  const std::string text = test::readFile(sourcePath("config/sim_train.yaml"));
+  const std::string text = test::shippedConfigText("config/sim_train.yaml");
   const std::string far = loadError(dir, text, {"controller.initial_a_hat=[0, 0, 0, 0, 0, 0, 0, -1000, 1000]"});
   EXPECT_NE(far.find("controller.initial_a_hat"), std::string::npos) << far;
   EXPECT_NE(far.find("joint 1: its gravity terms ask for up to 2000"), std::string::npos) << far;
@@ -210,21 +210,21 @@ TEST(Config, DuplicateKeysEmptyOverridesAndHeldJointTermsAreRejected) {
   std::string err = loadError(dir, editedConfig("config/sim_train.yaml", "  deadzone_phi: 0.001",
                                                 "  deadzone_phi: 0.001\n  deadzone_phi: 0.002"));
   EXPECT_NE(err.find("controller.deadzone_phi: key given twice"), std::string::npos) << err;
-  err = loadError(dir, test::readFile(sourcePath("config/sim_train.yaml")), {"run.rate_hz="});
+  err = loadError(dir, test::shippedConfigText("config/sim_train.yaml"), {"run.rate_hz="});
   EXPECT_NE(err.find("--set run.rate_hz: empty value"), std::string::npos) << err;
-  err = loadError(dir, test::readFile(sourcePath("config/sim_train.yaml")), {"run.dof=pitch"});
+  err = loadError(dir, test::shippedConfigText("config/sim_train.yaml"), {"run.dof=pitch"});
   EXPECT_NE(err.find("trajectory.phases.1.joint2: run.dof is pitch"), std::string::npos) << err;
-  err = loadError(dir, test::readFile(sourcePath("config/sim_train.yaml")), {"arm.home_position_rad=[1.4, -3.1]"});
+  err = loadError(dir, test::shippedConfigText("config/sim_train.yaml"), {"arm.home_position_rad=[1.4, -3.1]"});
   EXPECT_NE(err.find("arm.home_position_rad: joint 1 is within 0.01 rad of (or beyond) arm.soft_limit_rad"),
             std::string::npos)
       << err;
   // Issue 18: a soft limit with no margin (before: accepted, then exit 4 at 0.015 s).
-  err = loadError(dir, test::readFile(sourcePath("config/sim_train.yaml")),
+  err = loadError(dir, test::shippedConfigText("config/sim_train.yaml"),
                   {"arm.soft_limit_rad=[1.105, 15.707963267948966]"});
   EXPECT_NE(err.find("arm.home_position_rad: joint 1 is within 0.01 rad of (or beyond) arm.soft_limit_rad"),
             std::string::npos)
       << err;
-  err = loadError(dir, test::readFile(sourcePath("config/sim_train.yaml")),
+  err = loadError(dir, test::shippedConfigText("config/sim_train.yaml"),
                   {"excitation.significant_parameters=[1, 1]"});
   EXPECT_NE(err.find("a parameter is listed twice"), std::string::npos) << err;
 }

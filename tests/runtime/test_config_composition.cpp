@@ -1,6 +1,5 @@
 // Issue 17: configurations compose (--config A --config B), plants and experiments are
-// overlays that never touch what the controller or the estimators read, and the rig's
-// configs share one controller and one estimator block.
+// overlays that never touch what the controller or the estimators read.
 #include <dirent.h>
 #include <gtest/gtest.h>
 
@@ -109,8 +108,6 @@ std::vector<std::string> yamlFilesIn(const std::string& relative) {
 
 const std::set<std::string> kRigSections = {"arm",        "state_estimation", "controller", "estimator",
                                             "compliance", "safety",           "realtime"};
-const std::vector<std::string> kRigConfigs = {"config/train.yaml", "config/estimate.yaml",
-                                              "config/estimate_dynamic.yaml", "config/compliance.yaml"};
 
 TEST(ConfigComposition, PlantsAndExperimentsRestateNothingTheControllerOrEstimatorsRead) {
   const std::vector<std::string> plants = yamlFilesIn("config/plants");
@@ -154,28 +151,8 @@ TEST(ConfigComposition, PlantsAndExperimentsRestateNothingTheControllerOrEstimat
   }
 }
 
-std::string emitted(const YAML::Node& n) {
-  YAML::Emitter e;
-  e.SetDoublePrecision(17);
-  e << n;
-  return e.c_str();
-}
-
-TEST(ConfigComposition, RigConfigsShareOneControllerAndOneEstimatorBlock) {
-  const YAML::Node train = fileTree(sourcePath("config/train.yaml"));
-  for (const std::string& f : kRigConfigs) {
-    const YAML::Node t = fileTree(sourcePath(f));
-    EXPECT_EQ(emitted(t["controller"]), emitted(train["controller"])) << f;
-    for (const char* section : {"arm", "state_estimation", "safety", "realtime", "fts"}) {
-      EXPECT_EQ(emitted(t[section]), emitted(train[section])) << f << ": " << section;
-    }
-  }
-  const YAML::Node estimate = fileTree(sourcePath("config/estimate.yaml"));
-  for (const char* f : {"config/estimate_dynamic.yaml", "config/compliance.yaml"}) {
-    EXPECT_EQ(emitted(fileTree(sourcePath(f))["estimator"]), emitted(estimate["estimator"])) << f;
-    EXPECT_EQ(emitted(fileTree(sourcePath(f))["collision"]), emitted(estimate["collision"])) << f;  // issue 19
-  }
-}
+// The rig's configs share one controller and one estimator block by extending
+// config/rig/base.yaml and config/rig/estimation.yaml (issue 27): test_config_extends.cpp.
 
 TEST(ConfigComposition, EveryRigConfigComposesWithTheRigLikePlantAndItsExperiment) {
   const std::map<std::string, std::string> experiment = {

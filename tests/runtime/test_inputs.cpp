@@ -67,7 +67,7 @@ TEST(Inputs, DirectoriesAndDevicesAreRefusedAsConfigParamsAndForceFiles) {
 
 TEST(Inputs, OversizedFilesAreRefusedBeforeParsing) {
   TempDir dir;
-  std::string big = readFile(sourcePath(kTrain));
+  std::string big = test::shippedConfigText(kTrain);
   big += "#" + std::string(kMaxConfigBytes, 'x') + "\n";
   const std::string err = textError(dir, big);
   EXPECT_NE(err.find("larger than the limit of 1048576 bytes"), std::string::npos) << err;
@@ -75,7 +75,7 @@ TEST(Inputs, OversizedFilesAreRefusedBeforeParsing) {
 
 TEST(Inputs, OneYamlDocumentOnlyAndNoTagsOrComplexKeys) {
   TempDir dir;
-  const std::string base = readFile(sourcePath(kTrain));
+  const std::string base = test::shippedConfigText(kTrain);
   std::string err = textError(dir, base + "---\nrun: {rate_hz: 100}\n");
   EXPECT_NE(err.find("a second YAML document"), std::string::npos) << err;
   err = textError(dir, editedConfig(kTrain, "rate_hz: 3000", "rate_hz: !!float 3000"));
@@ -115,7 +115,7 @@ TEST(Inputs, NumbersAreDecimalAndNamesPrintable) {
   std::string err = textError(dir, editedConfig(kTrain, "rate_hz: 3000", "rate_hz: 0xBB8"));
   EXPECT_NE(err.find("run.rate_hz: expected a number, got '0xBB8'"), std::string::npos) << err;
   for (const char* bad : {"\"a\\nb\"", "\"a\\eb\"", "\"a\\0b\""}) {
-    err = textError(dir, readFile(sourcePath(kTrain)), {std::string("run.name=") + bad});
+    err = textError(dir, test::shippedConfigText(kTrain), {std::string("run.name=") + bad});
     EXPECT_NE(err.find("--set run.name: control character"), std::string::npos) << bad << ": " << err;
     EXPECT_EQ(err.find('\n'), std::string::npos) << "the message itself must stay one line";
   }

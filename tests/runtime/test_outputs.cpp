@@ -290,7 +290,7 @@ TEST(CliOutputs, ASecondRunIntoTheSameDirectoryIsRefusedUnlessReplacing) {
 TEST(CliOutputs, ParamsSaveMayNotNameAnInputOrAnOutput) {
   TempDir dir;
   ASSERT_EQ(runArmdBinary(kShortTraining + " --log-dir " + dir / "first").exit_code, 0);
-  test::writeFile(dir / "mine.yaml", readFile(test::sourcePath("config/sim_train.yaml")));
+  test::writeFile(dir / "mine.yaml", test::shippedConfigText("config/sim_train.yaml"));
   const std::string load = dir / "first/learned_params.yaml";
   const std::string model = readFile(load);
   const std::vector<std::pair<std::string, std::string>> cases = {
@@ -313,7 +313,7 @@ TEST(CliOutputs, ParamsSaveMayNotNameAnInputOrAnOutput) {
   }
   EXPECT_EQ(filesIn(dir / "run"), std::vector<std::string>{});
   EXPECT_EQ(readFile(load), model);
-  EXPECT_EQ(readFile(dir / "mine.yaml"), readFile(test::sourcePath("config/sim_train.yaml")));
+  EXPECT_EQ(readFile(dir / "mine.yaml"), test::shippedConfigText("config/sim_train.yaml"));
   // A kernel file system is no place for it either (before: exit 5 at the end of the run).
   const auto proc = runArmdBinary(kShortTraining + " --set params.save=/proc/armd_params.yaml --check");
   EXPECT_EQ(proc.exit_code, 2) << proc.output;

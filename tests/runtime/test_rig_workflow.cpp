@@ -43,11 +43,17 @@ YAML::Node runTask(const Case& c, const std::string& task, const std::string& ex
   if (r.exit_code != 0) return YAML::Node();
   const YAML::Node s = summaryOf(dir);
   EXPECT_EQ(s["exit_reason"].as<std::string>(), "completed") << task;
-  // The run is the composition, in order, and its effective configuration says so.
-  EXPECT_EQ(s["config_files"][0].as<std::string>(), "config/" + task + ".yaml");
-  EXPECT_EQ(s["config_files"][1].as<std::string>(), c.plant);
+  // The run is the composition, in order (the task's bases first), and its effective
+  // configuration says so.
+  const YAML::Node files = s["config_files"];
+  const std::size_t bases = task == "train" ? 2 : 3;  // base.yaml, rig/base.yaml (, rig/estimation.yaml)
+  EXPECT_EQ(files[0].as<std::string>(), "config/base.yaml");
+  EXPECT_EQ(files[1].as<std::string>(), "config/rig/base.yaml");
+  EXPECT_EQ(files[bases].as<std::string>(), "config/" + task + ".yaml");
+  EXPECT_EQ(files[bases + 1].as<std::string>(), c.plant);
   const std::string effective = test::readFile(dir + "/effective_config.yaml");
-  EXPECT_NE(effective.find("  2. " + c.plant), std::string::npos) << effective.substr(0, 400);
+  EXPECT_NE(effective.find("  " + std::to_string(bases + 2) + ". " + c.plant), std::string::npos)
+      << effective.substr(0, 400);
   return s;
 }
 

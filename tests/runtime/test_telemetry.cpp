@@ -190,7 +190,7 @@ TEST(TelemetryConfig, DefaultsAndValuesAreRead) {
 
 TEST(TelemetryConfig, BadKeysAndValuesAreRefusedNamingFileAndKey) {
   TempDir dir;
-  const std::string base = test::readFile(test::sourcePath("config/sim_realtime.yaml"));
+  const std::string base = test::shippedConfigText("config/sim_realtime.yaml");
   const std::string file = dir / "cfg.yaml";
   const auto err = [&](const std::string& text, const std::vector<std::string>& sets = {}) {
     return loadError(dir, text, sets);

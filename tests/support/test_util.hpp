@@ -10,6 +10,10 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
+
+#include "armd/runtime/config_extends.hpp"
+#include "armd/runtime/yaml_reader.hpp"
 
 namespace armd::test {
 
@@ -49,9 +53,26 @@ class TempDir {
 
 inline std::string sourcePath(const std::string& relative) { return std::string(ARMD_SOURCE_DIR) + "/" + relative; }
 
-// A copy of a shipped config with one text replacement (must match exactly once).
+// A shipped configuration as one self-contained text, for a test that copies or edits it
+// elsewhere: the file itself, or, when it extends others, the files composed as armd
+// composes them (extends first) and written out as one YAML document (comments dropped).
+inline std::string shippedConfigText(const std::string& shipped) {
+  const std::string path = sourcePath(shipped);
+  const std::vector<ComposedFile> files = expandExtends({path});
+  if (files.size() == 1) return readFile(path);
+  ConfigSource source;
+  for (const ComposedFile& f : files) source.files.push_back(f.path);
+  YAML::Node root = files.front().root;
+  for (std::size_t i = 1; i < files.size(); ++i) mergeOverlay(root, files[i].root, static_cast<int>(i), source);
+  YAML::Emitter e;
+  e << root;
+  return std::string(e.c_str()) + "\n";
+}
+
+// A copy of a shipped config (shippedConfigText) with one text replacement (must match
+// exactly once).
 inline std::string editedConfig(const std::string& shipped, const std::string& from, const std::string& to) {
-  std::string text = readFile(sourcePath(shipped));
+  std::string text = shippedConfigText(shipped);
   const auto pos = text.find(from);
   if (pos == std::string::npos || text.find(from, pos + 1) != std::string::npos) {
     throw std::runtime_error("edit target not unique in " + shipped + ": " + from);

@@ -1,0 +1,2 @@
+armd_config: 1
+extends: [/dev/null, []]

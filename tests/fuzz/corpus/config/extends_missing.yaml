@@ -1,0 +1,3 @@
+armd_config: 1
+extends: [missing_base.yaml]
+run: {name: x}
