@@ -187,7 +187,7 @@ TEST(ConfigComposition, HardwareGuardsForDitherReversalHoldAndRereads) {
   // naming the key that decides, and accepted once allowed.
   const std::string allow = "controller.dither.allow_on_hardware=true";
   std::string err = loadError({estimate});
-  EXPECT_NE(err.find("config/estimate.yaml:"), std::string::npos) << err;
+  EXPECT_NE(err.find("config/rig/base.yaml:"), std::string::npos) << err;  // where the key is: the rig's base
   EXPECT_NE(err.find("controller.dither.allow_on_hardware: a torque dither on hal.backend comedi shakes the real "
                      "arm; set controller.dither.allow_on_hardware: true"),
             std::string::npos)

@@ -150,7 +150,7 @@ TEST(ConfigExtends, TheStrictRulesOfComposingHoldBetweenAFileAndItsBase) {
       << err;
   test::writeFile(dir / "empty.yaml", "armd_config: 1\nextends: base.yaml\ncontroller:\n");
   err = loadError({dir / "empty.yaml"});
-  EXPECT_NE(err.find(dir / "empty.yaml:3: controller: empty here, but a map of keys in " + dir / "base.yaml:5"),
+  EXPECT_NE(err.find(dir / "empty.yaml:3: controller: empty here, but a map of keys in " + dir / "base.yaml:6"),
             std::string::npos)
       << err;
   // An unknown key in a base names the base, with its line.
@@ -162,20 +162,19 @@ TEST(ConfigExtends, TheStrictRulesOfComposingHoldBetweenAFileAndItsBase) {
 
 TEST(ConfigExtends, ConfigPrintIsTheRunsEffectiveConfigurationAndItsErrors) {
   TempDir dir;
-  const Printed printed = runArmd("config --print config/sim_train.yaml --set run.name=printed", dir);
+  const std::string sets = " --set run.name=printed --set run.max_duration_s=1";
+  const Printed printed = runArmd("config --print config/sim_train.yaml" + sets, dir);
   ASSERT_EQ(printed.exit_code, 0) << printed.err;
-  const auto run = test::runArmdBinary("--config config/sim_train.yaml --set run.name=printed --log-dir " +
-                                       dir / "run" + " --set trajectory.phases.1.duration_s=1");
+  const auto run = test::runArmdBinary("--config config/sim_train.yaml" + sets + " --log-dir " + dir / "run");
   ASSERT_EQ(run.exit_code, 0) << run.output;
-  // Every file composed, in order, in both; the values the same but for what the run changed.
+  // Every file composed, in order, in both; the values the same but for the directory.
   for (const std::string& text : {printed.out, test::readFile(dir / "run/effective_config.yaml")}) {
     EXPECT_NE(text.find("#   1. config/base.yaml\n#   2. config/sim/base.yaml\n#   3. config/sim_train.yaml\n"),
               std::string::npos)
         << text.substr(0, 600);
   }
   YAML::Node a = YAML::Load(printed.out), b = YAML::LoadFile(dir / "run/effective_config.yaml");
-  EXPECT_EQ(a["trajectory"]["phases"][1]["duration_s"].as<double>(), 600.0);
-  a["trajectory"]["phases"][1]["duration_s"] = 1;
+  EXPECT_EQ(a["run"]["log_dir"].as<std::string>(), "logs/sim_train");
   a["run"]["log_dir"] = dir / "run";
   YAML::Emitter ea, eb;
   ea << a;

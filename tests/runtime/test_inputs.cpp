@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <random>
 
@@ -78,8 +79,12 @@ TEST(Inputs, OneYamlDocumentOnlyAndNoTagsOrComplexKeys) {
   const std::string base = test::shippedConfigText(kTrain);
   std::string err = textError(dir, base + "---\nrun: {rate_hz: 100}\n");
   EXPECT_NE(err.find("a second YAML document"), std::string::npos) << err;
-  err = textError(dir, editedConfig(kTrain, "rate_hz: 3000", "rate_hz: !!float 3000"));
-  EXPECT_NE(err.find(":9: YAML tag 'tag:yaml.org,2002:float' is not accepted"), std::string::npos) << err;
+  const std::string tagged = editedConfig(kTrain, "rate_hz: 3000", "rate_hz: !!float 3000");
+  err = textError(dir, tagged);
+  const auto line = std::count(tagged.begin(), tagged.begin() + tagged.find("!!float"), '\n') + 1;
+  EXPECT_NE(err.find(":" + std::to_string(line) + ": YAML tag 'tag:yaml.org,2002:float' is not accepted"),
+            std::string::npos)
+      << err;
   err = textError(dir, base + "? [a, b]\n: 1\n");
   EXPECT_NE(err.find("a key must be a plain name"), std::string::npos) << err;
   err = textError(dir, base + "deep: " + std::string(300, '[') + std::string(300, ']') + "\n");
