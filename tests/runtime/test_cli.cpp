@@ -448,8 +448,9 @@ TEST(CliRealtime, EnforcePolicyWithoutPrivilegesExitsThree) {
   if (geteuid() != 0) GTEST_SKIP() << "needs root to drop to an unprivileged user";
   TempDir dir;
   std::system(("chmod 777 " + dir.path()).c_str());
-  ASSERT_EQ(std::system(("cp '" + std::string(ARMD_BINARY) + "' '" + sourcePath("config/sim_realtime.yaml") + "' '" +
-                         dir.path() + "' && chmod 755 '" + dir / "armd" + "' && chmod 644 '" + dir / "sim_realtime.yaml" + "'")
+  test::writeFile(dir / "sim_realtime.yaml", test::shippedConfigText("config/sim_realtime.yaml"));  // bases merged in
+  ASSERT_EQ(std::system(("cp '" + std::string(ARMD_BINARY) + "' '" + dir.path() + "' && chmod 755 '" + dir / "armd" +
+                         "' && chmod 644 '" + dir / "sim_realtime.yaml" + "'")
                             .c_str()),
             0);
   const pid_t child = fork();

@@ -416,9 +416,10 @@ TEST(CliOutputs, BadLogDirectoriesExitTwoWithTheirName) {
     // The binary and its config are copied where uid 65534 can reach them: the checkout may
     // sit where it cannot (CI clones inside a 0700 directory).
     ASSERT_EQ(std::system(("chmod 755 '" + dir.path() + "' && mkdir -m 777 '" + dir / "w" + "' && cp '" + std::string(ARMD_BINARY) + "' '" +
-                           test::sourcePath("config/sim_train.yaml") + "' '" + dir.path() + "'")
+                           dir.path() + "'")
                               .c_str()),
               0);
+    test::writeFile(dir / "sim_train.yaml", test::shippedConfigText("config/sim_train.yaml"));  // its bases merged in
     const pid_t child = fork();
     if (child == 0) {
       if (setgid(65534) != 0 || setuid(65534) != 0) _exit(10);
