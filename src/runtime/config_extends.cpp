@@ -41,7 +41,8 @@ std::vector<std::string> takeExtends(YAML::Node root, const std::string& file) {
     }
     const std::string unsafe = unsafeTextReason(n.Scalar());
     if (!unsafe.empty()) {
-      throw ConfigError(where + ": " + unsafe + " in '" + printableText(n.Scalar()) + "'; only printable text is accepted");
+      throw ConfigError(where + ": " + unsafe + " in '" + printableText(n.Scalar()) +
+                        "'; only printable text is accepted");
     }
     names.push_back(n.Scalar());
   };

@@ -10,10 +10,10 @@
 #include <map>
 #include <set>
 
-#include "armd/runtime/config.hpp"
-#include "armd/runtime/config_extends.hpp"
 #include "../support/config_errors.hpp"
 #include "../support/test_util.hpp"
+#include "armd/runtime/config.hpp"
+#include "armd/runtime/config_extends.hpp"
 
 namespace armd {
 namespace {
@@ -72,7 +72,7 @@ TEST(ConfigExtends, BasesComposeFirstRelativeToTheFileAndTheFileOverridesThem) {
   EXPECT_EQ(c.source_files, (std::vector<std::string>{dir / "base.yaml", dir / "gains.yaml", dir / "tasks/task.yaml",
                                                       dir / "over.yaml"}));
   EXPECT_EQ(c.source_file, dir / "tasks/task.yaml + " + dir / "over.yaml");  // as given
-  EXPECT_FALSE(loaded.source.effective["extends"]);  // a file's own key, not a setting
+  EXPECT_FALSE(loaded.source.effective["extends"]);                          // a file's own key, not a setting
   // A single name is a list of one.
   test::writeFile(dir / "tasks/one.yaml", "armd_config: 1\nextends: ../base.yaml\n");
   loadConfig({dir / "tasks/one.yaml"}, {}, &loaded);
@@ -115,7 +115,8 @@ TEST(ConfigExtends, CyclesDepthAndBadNamesAreRefusedNamingTheFiles) {
   // A missing base: the file and line that named it, then the path.
   test::writeFile(dir / "missing.yaml", "armd_config: 1\nextends: [nope.yaml]\n");
   err = loadError({dir / "missing.yaml"});
-  EXPECT_NE(err.find(dir / "missing.yaml:2: extends: " + dir / "nope.yaml: cannot open file"), std::string::npos) << err;
+  EXPECT_NE(err.find(dir / "missing.yaml:2: extends: " + dir / "nope.yaml: cannot open file"), std::string::npos)
+      << err;
   // A directory, a device: refused by the same input-file checks as --config.
   ASSERT_EQ(::mkdir((dir / "sub").c_str(), 0755), 0);
   test::writeFile(dir / "dir.yaml", "armd_config: 1\nextends: sub\n");
@@ -249,7 +250,8 @@ void leaves(const YAML::Node& n, const std::string& prefix, std::map<std::string
     (*out)[prefix] = canonical(n);
     return;
   }
-  for (const auto& kv : n) leaves(kv.second, prefix.empty() ? kv.first.Scalar() : prefix + "." + kv.first.Scalar(), out);
+  for (const auto& kv : n)
+    leaves(kv.second, prefix.empty() ? kv.first.Scalar() : prefix + "." + kv.first.Scalar(), out);
 }
 
 // What a file's bases compose to (its extends, recursively), as leaves.
@@ -305,8 +307,8 @@ TEST(ShippedConfigs, ABlockEveryFileOfABaseSharesLivesInTheBase) {
 }
 
 TEST(ShippedConfigs, NoTwoRigTasksShareABlock) {
-  const std::vector<std::string> tasks = {"config/train.yaml", "config/estimate.yaml",
-                                          "config/estimate_dynamic.yaml", "config/compliance.yaml"};
+  const std::vector<std::string> tasks = {"config/train.yaml", "config/estimate.yaml", "config/estimate_dynamic.yaml",
+                                          "config/compliance.yaml"};
   std::map<std::string, std::string> seen;  // key + value -> the first task that set it
   for (const std::string& f : tasks) {
     for (const auto& kv : loadYamlFile(sourcePath(f))) {

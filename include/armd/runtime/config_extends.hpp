@@ -16,8 +16,8 @@
 
 namespace armd {
 
-inline constexpr int kMaxExtendsDepth = 8;       // files deep, the one given on the command line first
-inline constexpr int kMaxComposedFiles = 64;     // files in one composition, extends included
+inline constexpr int kMaxExtendsDepth = 8;    // files deep, the one given on the command line first
+inline constexpr int kMaxComposedFiles = 64;  // files in one composition, extends included
 
 struct ComposedFile {
   std::string path;  // as named: the command line's, or the extending file's directory joined with the name
