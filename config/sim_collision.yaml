@@ -6,7 +6,7 @@
 # Run: armd --config config/sim_collision.yaml
 # Other reactions: --set collision.reaction=comply (or retreat).
 armd_config: 1
-extends: sim/base.yaml
+extends: sim/estimation.yaml
 
 run:
   name: sim_collision
@@ -46,30 +46,10 @@ trajectory:
       joint2: [{amplitude_rad: 0.4, frequency_hz: 0.05}]
 
 estimator:                          # SPEC 6 (docs/config.md)
-  enabled: true
-  main: residual                    # the thesis's estimator feeds the controller ...
-  shadow: momentum                  # ... the momentum observer runs beside it
-  filter: {order: 5, passband_ripple_db: 0.01, stopband_attenuation_db: 40, cutoff_hz: 20}
-  momentum: {gain_per_s: [150, 150], velocity_cutoff_hz: 100}   # 1/K_O = 6.7 ms
-  # The threshold and low-velocity average were the old rig's answer to stiction. The
-  # simulated arm of this config has smooth friction (3-8); both stay off here (see
-  # config/sim_estimate_hardware_like.yaml for where they matter).
-  threshold: {enabled: false, velocity_band_rad_s: [0.01, 0.02], torque_nm: [2.0, 1.0]}
-  low_velocity_average: {enabled: false, velocity_rad_s: 0.01, window_s: 1.0}
   # Off on the idealised arm (no stiction, 0.25 N m friction): on, the main estimate's RMS is
   # 0.246 / 0.262 / 0.230 N instead of 0.245 / 0.259 / 0.226 N (max the same). It is for the
   # rig-like arm (config/sim_rig_estimate_dynamic.yaml).
   reversal_hold: {enabled: false, velocity_rad_s: [0.006, 0.003], min_acceleration_rad_s2: 0.005, max_s: 0.5}
-  force_deadband_n: 0
-  reference: sim_truth              # scored against the true push, projected by (3-6)
-  score_rate_hz: 1000
-
-fts:                                # SPEC 7: the simulated JR3 is read and processed too
-  enabled: true
-  force_offset_n: [-10.0, 0.9, -20.0]
-  moment_offset_nm: [-0.5, -1.5, -0.3]
-  end_effector_weight_n: 4.2434
-  threshold_n: 4.0
 
 collision:                          # issue 19 (docs/config.md, "Collisions")
   enabled: true
@@ -93,4 +73,3 @@ sim:
   external_force:                   # the impact: against the tip's velocity at 612 s (J dq)
     pushes:
       - {start_s: 612, direction: [0.396, 0.682, 0.615], peak_n: 20, rise_s: 0.02, hold_s: 0.2}
-  fts: {enabled: true, noise_std_n: 0.3}   # simulated JR3: SPEC 7 offsets, left-handed y

@@ -7,7 +7,7 @@
 # fitted time constant against the model's 9.95 s and the return to nominal.
 # Run: armd --config config/sim_compliance_sensor.yaml
 armd_config: 1
-extends: sim/base.yaml
+extends: sim/estimation.yaml
 
 run:
   name: sim_compliance_sensor
@@ -43,28 +43,6 @@ trajectory:
       mode: test
       duration_s: 200
 
-estimator:                          # SPEC 6 (docs/config.md)
-  enabled: true
-  main: residual                    # the thesis's estimator feeds the controller ...
-  shadow: momentum                  # ... the momentum observer runs beside it
-  filter: {order: 5, passband_ripple_db: 0.01, stopband_attenuation_db: 40, cutoff_hz: 20}
-  momentum: {gain_per_s: [150, 150], velocity_cutoff_hz: 100}   # 1/K_O = 6.7 ms
-  # The threshold and low-velocity average were the old rig's answer to stiction. The
-  # simulated arm of this config has smooth friction (3-8); both stay off here (see
-  # config/sim_estimate_hardware_like.yaml for where they matter).
-  threshold: {enabled: false, velocity_band_rad_s: [0.01, 0.02], torque_nm: [2.0, 1.0]}
-  low_velocity_average: {enabled: false, velocity_rad_s: 0.01, window_s: 1.0}
-  force_deadband_n: 0
-  reference: sim_truth              # scored against the true push, projected by (3-6)
-  score_rate_hz: 1000
-
-fts:                                # SPEC 7: the simulated JR3 is read and processed too
-  enabled: true
-  force_offset_n: [-10.0, 0.9, -20.0]
-  moment_offset_nm: [-0.5, -1.5, -0.3]
-  end_effector_weight_n: 4.2434
-  threshold_n: 4.0
-
 compliance:                         # Chapter 5, (5-1)-(5-8); active only outside training
   enabled: true
   source: sensor
@@ -87,4 +65,3 @@ sim:
   external_force:                   # the "hand": world frame, raised-cosine rise and fall
     pushes:                         # 60 s without a push, then 6 N along +y for 60 s, release
       - {start_s: 670, direction: [0, 1, 0], peak_n: 6.0, rise_s: 0.3, hold_s: 60.0}
-  fts: {enabled: true, noise_std_n: 0.3}   # simulated JR3: SPEC 7 offsets, left-handed y

@@ -9,7 +9,7 @@
 # average are on; tools/estimate_stage_study.sh runs it with and without them.
 # Run: armd --config config/sim_estimate_hardware_like.yaml
 armd_config: 1
-extends: sim/base.yaml
+extends: sim/estimation.yaml
 
 run:
   name: sim_estimate_hardware_like
@@ -51,25 +51,10 @@ trajectory:
       joint1: [{amplitude_rad: 0.4, frequency_hz: 0.05}]
       joint2: [{amplitude_rad: 0.4, frequency_hz: 0.05}]
 
-estimator:                          # SPEC 6 (docs/config.md)
-  enabled: true
-  main: residual                    # the thesis's estimator feeds the controller ...
-  shadow: momentum                  # ... the momentum observer runs beside it
-  filter: {order: 5, passband_ripple_db: 0.01, stopband_attenuation_db: 40, cutoff_hz: 20}
-  momentum: {gain_per_s: [150, 150], velocity_cutoff_hz: 100}   # 1/K_O = 6.7 ms
+estimator:                          # sim/estimation.yaml's, with the stiction stages on
   # The old rig's answer to stiction: threshold and low-velocity average (SPEC 6 steps 3-4).
-  threshold: {enabled: true, velocity_band_rad_s: [0.01, 0.02], torque_nm: [2.0, 1.0]}
-  low_velocity_average: {enabled: true, velocity_rad_s: 0.01, window_s: 1.0}
-  force_deadband_n: 0
-  reference: sim_truth              # scored against the true push, projected by (3-6)
-  score_rate_hz: 1000
-
-fts:                                # SPEC 7: the simulated JR3 is read and processed too
-  enabled: true
-  force_offset_n: [-10.0, 0.9, -20.0]
-  moment_offset_nm: [-0.5, -1.5, -0.3]
-  end_effector_weight_n: 4.2434
-  threshold_n: 4.0
+  threshold: {enabled: true}
+  low_velocity_average: {enabled: true}
 
 sim:
   substeps: 8                       # stiction is stiff: 8 RK4 steps per control period
@@ -89,4 +74,3 @@ sim:
       - {start_s: 632, direction: [0, 1, 0], peak_n: 25, rise_s: 0.3, hold_s: 2.0}
       - {start_s: 637, direction: [0, 0, -1], peak_n: 20, rise_s: 0.3, hold_s: 2.0}
       - {start_s: 642, direction: [1, 1, 1], peak_n: 30, rise_s: 0.3, hold_s: 2.0}
-  fts: {enabled: true, noise_std_n: 0.3}   # simulated JR3: SPEC 7 offsets, left-handed y

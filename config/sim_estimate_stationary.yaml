@@ -8,7 +8,7 @@
 #   637 s -z 20 N, 642 s (1,1,1)/sqrt(3) 30 N; each 0.3 s up, 2 s hold, 0.3 s down.
 # Run: armd --config config/sim_estimate_stationary.yaml
 armd_config: 1
-extends: sim/base.yaml
+extends: sim/estimation.yaml
 
 run:
   name: sim_estimate_stationary
@@ -44,28 +44,6 @@ trajectory:
       mode: test
       duration_s: 45
 
-estimator:                          # SPEC 6 (docs/config.md)
-  enabled: true
-  main: residual                    # the thesis's estimator feeds the controller ...
-  shadow: momentum                  # ... the momentum observer runs beside it
-  filter: {order: 5, passband_ripple_db: 0.01, stopband_attenuation_db: 40, cutoff_hz: 20}
-  momentum: {gain_per_s: [150, 150], velocity_cutoff_hz: 100}   # 1/K_O = 6.7 ms
-  # The threshold and low-velocity average were the old rig's answer to stiction. The
-  # simulated arm of this config has smooth friction (3-8); both stay off here (see
-  # config/sim_estimate_hardware_like.yaml for where they matter).
-  threshold: {enabled: false, velocity_band_rad_s: [0.01, 0.02], torque_nm: [2.0, 1.0]}
-  low_velocity_average: {enabled: false, velocity_rad_s: 0.01, window_s: 1.0}
-  force_deadband_n: 0
-  reference: sim_truth              # scored against the true push, projected by (3-6)
-  score_rate_hz: 1000
-
-fts:                                # SPEC 7: the simulated JR3 is read and processed too
-  enabled: true
-  force_offset_n: [-10.0, 0.9, -20.0]
-  moment_offset_nm: [-0.5, -1.5, -0.3]
-  end_effector_weight_n: 4.2434
-  threshold_n: 4.0
-
 collision:                          # issue 19 (docs/config.md, "Collisions"); as sim_collision.yaml
   enabled: true
   contact_threshold: {joint_nm: [0.4, 0.4], cartesian_n: 2.5}
@@ -94,4 +72,3 @@ sim:
       - {start_s: 632, direction: [0, 1, 0], peak_n: 25, rise_s: 0.3, hold_s: 2.0}
       - {start_s: 637, direction: [0, 0, -1], peak_n: 20, rise_s: 0.3, hold_s: 2.0}
       - {start_s: 642, direction: [1, 1, 1], peak_n: 30, rise_s: 0.3, hold_s: 2.0}
-  fts: {enabled: true, noise_std_n: 0.3}   # simulated JR3: SPEC 7 offsets, left-handed y

@@ -1,7 +1,8 @@
 # What the simulated runs share (config/sim_*.yaml, and through sim/mujoco.yaml the
 # config/mujoco_*.yaml): the simulation's controller gains and lattice (Table A.3), no
 # model to load, the simulated backend and its sensor path (encoder, current monitor, DAC).
-# A run extends this file and holds only what differs (docs/config.md section 3, "extends").
+# A run extends this file (or sim/estimation.yaml, which extends it) and holds only what
+# differs (docs/config.md section 3, "extends").
 # Not a run on its own.
 armd_config: 1
 extends: ../base.yaml

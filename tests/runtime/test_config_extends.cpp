@@ -326,8 +326,12 @@ TEST(ShippedConfigs, EveryRunIsComposedOfItsBasesInOrder) {
       {"config/compliance.yaml",
        {"config/base.yaml", "config/rig/base.yaml", "config/rig/estimation.yaml", "config/compliance.yaml"}},
       {"config/sim_train.yaml", {"config/base.yaml", "config/sim/base.yaml", "config/sim_train.yaml"}},
+      {"config/sim_wall.yaml",
+       {"config/base.yaml", "config/sim/base.yaml", "config/sim/estimation.yaml", "config/sim_wall.yaml"}},
+      // Two bases that extend one: sim/base.yaml composed once, at its first place.
       {"config/mujoco_wall.yaml",
-       {"config/base.yaml", "config/sim/base.yaml", "config/sim/mujoco.yaml", "config/mujoco_wall.yaml"}}};
+       {"config/base.yaml", "config/sim/base.yaml", "config/sim/mujoco.yaml", "config/sim/estimation.yaml",
+        "config/mujoco_wall.yaml"}}};
   for (const auto& [task, files] : expected) {
     std::vector<std::string> composed;
     for (const ComposedFile& f : expandExtends({sourcePath(task)})) composed.push_back(f.path);
