@@ -26,8 +26,8 @@ struct Parser {
     app.add_flag("--version", version, "print the version and exit");
     app.add_option("--config", o->config_paths,
                    "run the configuration in FILE (YAML, see docs/config.md); repeatable: each later FILE overrides "
-                   "the earlier ones key by key (maps merge, lists and values replace), e.g. --config "
-                   "config/train.yaml --config config/plants/rig_like.yaml")
+                   "the earlier ones key by key (maps merge, lists and values replace), each after the files its "
+                   "extends: names, e.g. --config config/train.yaml --config config/plants/rig_like.yaml")
         ->type_name("FILE")
         ->allow_extra_args(false);
     app.add_flag("--check", o->check_only,
