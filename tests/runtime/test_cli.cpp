@@ -154,7 +154,7 @@ struct BadInput {
 
 TEST(Cli, BadInputExitsTwoNamesTheProblemAndWritesNothing) {
   TempDir dir;
-  const std::string cfg = readFile(test::sourcePath("config/sim_train.yaml"));
+  const std::string cfg = test::shippedConfigText("config/sim_train.yaml");
   test::writeFile(dir / "misspelt.yaml", test::editedConfig("config/sim_train.yaml", "  deadzone_phi:", "  deadzone_phy:"));
   test::writeFile(dir / "type.yaml", test::editedConfig("config/sim_train.yaml", "  rate_hz: 3000", "  rate_hz: [3000]"));
   test::writeFile(dir / "negative.yaml", test::editedConfig("config/sim_train.yaml", "  rate_hz: 3000", "  rate_hz: -3000"));
@@ -453,8 +453,9 @@ TEST(CliRealtime, EnforcePolicyWithoutPrivilegesExitsThree) {
   if (geteuid() != 0) GTEST_SKIP() << "needs root to drop to an unprivileged user";
   TempDir dir;
   std::system(("chmod 777 " + dir.path()).c_str());
-  ASSERT_EQ(std::system(("cp '" + std::string(ARMD_BINARY) + "' '" + sourcePath("config/sim_realtime.yaml") + "' '" +
-                         dir.path() + "' && chmod 755 '" + dir / "armd" + "' && chmod 644 '" + dir / "sim_realtime.yaml" + "'")
+  test::writeFile(dir / "sim_realtime.yaml", test::shippedConfigText("config/sim_realtime.yaml"));  // bases merged in
+  ASSERT_EQ(std::system(("cp '" + std::string(ARMD_BINARY) + "' '" + dir.path() + "' && chmod 755 '" + dir / "armd" +
+                         "' && chmod 644 '" + dir / "sim_realtime.yaml" + "'")
                             .c_str()),
             0);
   const pid_t child = fork();

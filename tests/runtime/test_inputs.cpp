@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <random>
 
@@ -67,7 +68,7 @@ TEST(Inputs, DirectoriesAndDevicesAreRefusedAsConfigParamsAndForceFiles) {
 
 TEST(Inputs, OversizedFilesAreRefusedBeforeParsing) {
   TempDir dir;
-  std::string big = readFile(sourcePath(kTrain));
+  std::string big = test::shippedConfigText(kTrain);
   big += "#" + std::string(kMaxConfigBytes, 'x') + "\n";
   const std::string err = textError(dir, big);
   EXPECT_NE(err.find("larger than the limit of 1048576 bytes"), std::string::npos) << err;
@@ -75,11 +76,15 @@ TEST(Inputs, OversizedFilesAreRefusedBeforeParsing) {
 
 TEST(Inputs, OneYamlDocumentOnlyAndNoTagsOrComplexKeys) {
   TempDir dir;
-  const std::string base = readFile(sourcePath(kTrain));
+  const std::string base = test::shippedConfigText(kTrain);
   std::string err = textError(dir, base + "---\nrun: {rate_hz: 100}\n");
   EXPECT_NE(err.find("a second YAML document"), std::string::npos) << err;
-  err = textError(dir, editedConfig(kTrain, "rate_hz: 3000", "rate_hz: !!float 3000"));
-  EXPECT_NE(err.find(":9: YAML tag 'tag:yaml.org,2002:float' is not accepted"), std::string::npos) << err;
+  const std::string tagged = editedConfig(kTrain, "rate_hz: 3000", "rate_hz: !!float 3000");
+  err = textError(dir, tagged);
+  const auto line = std::count(tagged.begin(), tagged.begin() + tagged.find("!!float"), '\n') + 1;
+  EXPECT_NE(err.find(":" + std::to_string(line) + ": YAML tag 'tag:yaml.org,2002:float' is not accepted"),
+            std::string::npos)
+      << err;
   err = textError(dir, base + "? [a, b]\n: 1\n");
   EXPECT_NE(err.find("a key must be a plain name"), std::string::npos) << err;
   err = textError(dir, base + "deep: " + std::string(300, '[') + std::string(300, ']') + "\n");
@@ -115,7 +120,7 @@ TEST(Inputs, NumbersAreDecimalAndNamesPrintable) {
   std::string err = textError(dir, editedConfig(kTrain, "rate_hz: 3000", "rate_hz: 0xBB8"));
   EXPECT_NE(err.find("run.rate_hz: expected a number, got '0xBB8'"), std::string::npos) << err;
   for (const char* bad : {"\"a\\nb\"", "\"a\\eb\"", "\"a\\0b\""}) {
-    err = textError(dir, readFile(sourcePath(kTrain)), {std::string("run.name=") + bad});
+    err = textError(dir, test::shippedConfigText(kTrain), {std::string("run.name=") + bad});
     EXPECT_NE(err.find("--set run.name: control character"), std::string::npos) << bad << ": " << err;
     EXPECT_EQ(err.find('\n'), std::string::npos) << "the message itself must stay one line";
   }
