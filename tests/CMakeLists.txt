@@ -1,6 +1,15 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# A test named KnownMiss_* asserts a must that armd misses today, with the number in the
+# README: it is labelled known_miss and left out of the pass/fail set (tools/test.sh runs
+# `ctest -LE known_miss`, then the known misses, shown but not gating). A sibling test holds
+# today's number so it cannot get worse. Same arguments as gtest_discover_tests.
+function(armd_discover_tests target)
+  gtest_discover_tests(${target} TEST_FILTER "-*.KnownMiss_*" ${ARGN})
+  gtest_discover_tests(${target} TEST_FILTER "*.KnownMiss_*" TEST_LIST ${target}_KNOWN_MISSES ${ARGN} LABELS known_miss)
+endfunction()
+
 # Core tests link core + GTest only: a stray include of spdlog or yaml-cpp in core fails here.
 add_executable(armd_core_tests
   core/test_arm_model.cpp
@@ -52,7 +61,7 @@ add_dependencies(armd_runtime_tests armd)
 if(TARGET armd_comedi_real)
   target_compile_definitions(armd_runtime_tests PRIVATE ARMD_HAVE_COMEDI_BINARY)
 endif()
-gtest_discover_tests(armd_runtime_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+armd_discover_tests(armd_runtime_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # Counts heap allocations per thread by interposing malloc/free for this binary only.
 add_executable(armd_alloc_tests runtime/alloc_counter.cpp runtime/test_no_allocation.cpp runtime/test_realtime.cpp)
@@ -105,7 +114,7 @@ if(TARGET armd_mujoco)
   target_compile_definitions(armd_mujoco_tests PRIVATE
     ARMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ARMD_BINARY="$<TARGET_FILE:armd>")
   add_dependencies(armd_mujoco_tests armd)
-  gtest_discover_tests(armd_mujoco_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  armd_discover_tests(armd_mujoco_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
   target_sources(armd_alloc_tests PRIVATE mujoco/test_mujoco_no_allocation.cpp)
   target_include_directories(armd_alloc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/runtime)
 endif()

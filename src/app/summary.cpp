@@ -291,6 +291,10 @@ nlohmann::ordered_json collisionJson(const RunSummaryInputs& in) {
   j["adaptation_gate"] = contactGateName(cc.gate);
   j["count"] = st.collisions;
   j["contacts"] = st.contacts;
+  // With reaction none, the contacts that crossed the collision thresholds (each would have
+  // been reacted to); otherwise the collisions again.
+  j["would_react"] = in.cycle.collisionDetector().wouldReact();
+  j["would_react_first_s"] = in.cycle.collisionDetector().wouldReactFirstS();
   const double nan = std::numeric_limits<double>::quiet_NaN();
   double first_s = nan, latency_ms = nan;
   nlohmann::ordered_json events = nlohmann::ordered_json::array();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace armd {
 
@@ -57,6 +58,9 @@ void CollisionDetector::reset() noexcept {
   raised_[0] = raised_[1] = false;
   factor_ = Vec2::Ones();
   cartesian_factor_ = 1.0;
+  would_react_ = 0;
+  would_react_first_s_ = std::numeric_limits<double>::quiet_NaN();
+  event_would_react_ = false;
 }
 
 void CollisionDetector::recover() noexcept {
@@ -143,6 +147,7 @@ CollisionUpdate CollisionDetector::update(double t_s, const Vec2& tau_ext_nm, co
     event_.threshold = threshold;
     event_.peak = channel < kCollisionChannelX ? std::abs(tau_ext_nm[channel]) : force_n.norm();
     event_open_ = true;
+    event_would_react_ = false;
   };
   if (level_ == ContactLevel::kNone && contact_run_ >= debounce_cycles_) {
     level_ = ContactLevel::kContact;
@@ -153,6 +158,16 @@ CollisionUpdate CollisionDetector::update(double t_s, const Vec2& tau_ext_nm, co
     level_ = ContactLevel::kCollision;
     open(ContactLevel::kCollision, collision_channel, collision_value, collision_th);
     out.new_collision = true;
+  }
+  // What the reaction would have been: the collision thresholds crossed, once per event.
+  const bool would_react = settings_.contact_only
+                               ? event_open_ && !event_would_react_ && collision_run_ >= debounce_cycles_
+                               : out.new_collision;
+  if (would_react) {
+    if (would_react_ == 0) would_react_first_s_ = t_s;
+    ++would_react_;
+    event_would_react_ = true;
+    out.new_would_react = true;
   }
   out.level = level_;
   return out;

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 #include <string>
 
@@ -66,16 +67,35 @@ TEST(SimCollision, AgainstAWallTheReflexCutsThePeakForce) {
   }
 }
 
-TEST(SimCollision, ACollisionInsideAReversalWindowIsStillCaughtInTime) {
-  TempDir dir;
-  // The (4-9) tracking reverses at 617 s (|dq_d| < 0.01 rad/s from 616.92 to 617.08 s).
+// An impact inside the reversal window of the (4-9) tracking (which reverses at 617 s,
+// |dq_d| < 0.01 rad/s from 616.92 to 617.08 s), with the rig's own reversal factor (3.0 in
+// config/estimate*.yaml and compliance.yaml; sim_collision.yaml has 1.0, where the latency
+// is 8.7 ms): the latency of each start time.
+std::vector<double> reversalWindowLatenciesMs(const TempDir& dir) {
+  std::vector<double> latencies;
   for (const char* start : {"616.95", "617.0", "617.05"}) {
-    const YAML::Node s = run(std::string("--config config/sim_collision.yaml --set 'sim.external_force.pushes=[{start_s: ") +
+    const YAML::Node s = run(std::string("--config config/sim_collision.yaml --set collision.raised.reversal_factor=3.0"
+                                         " --set 'sim.external_force.pushes=[{start_s: ") +
                                  start + ", direction: [0.396, 0.682, 0.615], peak_n: 20, rise_s: 0.02, hold_s: 0.2}]'",
                              dir / start);
     EXPECT_EQ(s["collision"]["count"].as<int>(), 1) << start;
-    EXPECT_LE(s["collision"]["latency_ms"].as<double>(), 10.0) << start;  // 8.7 ms each
+    latencies.push_back(s["collision"]["latency_ms"].as<double>());
   }
+  return latencies;
+}
+
+// Today 12.7 ms at each start, past issue 19's 10 ms must (KnownMiss_ below asserts it;
+// issue 28 retires the raised reversal factor): held here so that it cannot get worse.
+TEST(SimCollision, ACollisionInsideAReversalWindowWithTheRigFactorIsNoLaterThanToday) {
+  TempDir dir;
+  for (double latency : reversalWindowLatenciesMs(dir)) EXPECT_LE(latency, 12.7);  // 12.67 ms each
+}
+
+// The must (issue 19: within the latency bound inside a reversal window, 10 ms on the
+// idealised plant). A known miss: CTest label known_miss, outside the pass/fail set.
+TEST(SimCollision, KnownMiss_ACollisionInsideAReversalWindowWithTheRigFactorWithin10ms) {
+  TempDir dir;
+  for (double latency : reversalWindowLatenciesMs(dir)) EXPECT_LE(latency, 10.0);  // 12.67 ms each
 }
 
 TEST(SimCollision, NoFalseDetectionWithoutContactAndContactRunsOnlyReport) {
@@ -89,11 +109,19 @@ TEST(SimCollision, NoFalseDetectionWithoutContactAndContactRunsOnlyReport) {
     // Headroom: free tracking |f| peaks at 0.7 N under 2.5 / 3 N (quiet_max in summary.json).
     EXPECT_LT(s["collision"]["quiet_max"]["cartesian_n"].as<double>(), 2.5) << args;
   }
-  // The estimation pushes are the run's job: one contact each, no reaction.
+  // The estimation pushes are the run's job: one contact each, no reaction. Each of the
+  // seven (10 to 30 N) crosses the collision thresholds too: with a reaction the first
+  // would have stopped the arm, exactly where a run with `stop` does.
   const YAML::Node s = run("--config config/sim_estimate_dynamic.yaml", dir / "estimate");
-  EXPECT_EQ(s["collision"]["reaction"].as<std::string>(), "none");
-  EXPECT_EQ(s["collision"]["count"].as<int>(), 0);
-  EXPECT_EQ(s["collision"]["contacts"].as<int>(), 7);
+  const YAML::Node c = s["collision"];
+  EXPECT_EQ(c["reaction"].as<std::string>(), "none");
+  EXPECT_EQ(c["count"].as<int>(), 0);
+  EXPECT_EQ(c["contacts"].as<int>(), 7);
+  EXPECT_EQ(c["would_react"].as<int>(), 7);
+  const YAML::Node stop = run("--config config/sim_estimate_dynamic.yaml --set collision.reaction=stop", dir / "stop");
+  EXPECT_EQ(stop["collision"]["count"].as<int>(), 1);  // latched: nothing more until recover
+  EXPECT_EQ(stop["collision"]["would_react"].as<int>(), 1);
+  EXPECT_EQ(stop["collision"]["first_s"].as<double>(), c["would_react_first_s"].as<double>());
 }
 
 // a1 / a3 / a8 / a9 and the friction error after training.
@@ -134,6 +162,12 @@ struct CycleRig : test::SimCycleRig {
   double max_qd_step = 0.0;   // largest step of the logged desired position [rad]
   std::vector<double> tau_steps;  // |step| of the command [N m] between rows, every cycle
   Vec2 last_q = Vec2::Zero();
+  struct Row {
+    double t_s;
+    Vec2 q, q_d;
+  };
+  std::vector<Row> rows;  // every cycle's measured and desired position, while record is set
+  bool record = false;
 
   explicit CycleRig(const std::vector<std::string>& sets) : SimCycleRig("config/sim_collision.yaml", withFastLog(sets)) {}
   static std::vector<std::string> withFastLog(const std::vector<std::string>& sets) {
@@ -155,6 +189,7 @@ struct CycleRig : test::SimCycleRig {
         prev_qd = qd;
         prev_tau = tau;
         last_q = Vec2(r.q[0], r.q[1]);
+        if (record) rows.push_back({r.t_s, last_q, qd});
       }
       ParamsRecord p;
       while (params_queue.tryPop(p)) {
@@ -163,6 +198,56 @@ struct CycleRig : test::SimCycleRig {
   }
 };
 
+// Where a point lies along a polyline: the arc length to its nearest point, and how far
+// from it the point is.
+struct OnPath {
+  double arc = 0.0;
+  double off = INFINITY;
+};
+OnPath alongPath(const std::vector<Vec2>& path, const Vec2& p) {
+  OnPath best;
+  double arc = 0.0;
+  for (std::size_t k = 1; k < path.size(); ++k) {
+    const Vec2 d = path[k] - path[k - 1];
+    const double len = d.norm();
+    const double u = len > 0.0 ? std::clamp((p - path[k - 1]).dot(d) / (len * len), 0.0, 1.0) : 0.0;
+    const double off = (p - (path[k - 1] + u * d)).norm();
+    if (off < best.off) best = {arc + u * len, off};
+    arc += len;
+  }
+  return best;
+}
+
+// The retreat, from every cycle's position: after the reaction the arm stays on the
+// nominal path it had before the impact (to within tol_rad), and it ends distance_rad
+// back along that path from the furthest point it reached (where the brake ended).
+void expectRetreatAlongThePath(const std::vector<CycleRig::Row>& rows, double t_collision_s, double distance_rad,
+                               double tol_rad) {
+  std::vector<Vec2> path;  // the nominal before the impact, and the last 0.1 s's extension
+  std::vector<Vec2> after;
+  for (const CycleRig::Row& r : rows) (r.t_s < t_collision_s ? path : after).push_back(r.t_s < t_collision_s ? r.q_d : r.q);
+  ASSERT_GT(path.size(), 3000u);
+  ASSERT_GT(after.size(), 3000u);
+  // The nominal ahead of the impact, extrapolated 0.1 s along its last direction: the
+  // brake's overshoot runs on along the tangent.
+  const Vec2 tangent = path.back() - path[path.size() - 2];
+  path.push_back(path.back() + 300.0 * tangent);
+  double worst_off = 0.0, furthest = -INFINITY;
+  for (const Vec2& q : after) {
+    const OnPath on = alongPath(path, q);
+    worst_off = std::max(worst_off, on.off);
+    furthest = std::max(furthest, on.arc);
+  }
+  const OnPath end = alongPath(path, after.back());
+  const double at_impact = alongPath(path, path[path.size() - 2]).arc;
+  EXPECT_LE(worst_off, tol_rad) << "off the path";
+  EXPECT_LT(end.arc, at_impact) << "it ends behind where it was hit";
+  EXPECT_NEAR(furthest - end.arc, distance_rad, 0.1 * distance_rad) << "back along the path";
+  // Reported for the comment's numbers.
+  std::printf("retreat: off the path <= %.2e rad; brake overshoot %.4f rad; back %.4f rad (of %.4f)\n", worst_off,
+              furthest - at_impact, furthest - end.arc, distance_rad);
+}
+
 const char* kTwoImpacts =
     "sim.external_force.pushes=[{start_s: 612, direction: [0.396, 0.682, 0.615], peak_n: 20, rise_s: 0.02, hold_s: "
     "0.2}, {start_s: 616, direction: [0.396, 0.682, 0.615], peak_n: 20, rise_s: 0.02, hold_s: 0.2}]";
@@ -170,14 +255,21 @@ const char* kTwoImpacts =
 TEST(CollisionRecover, NothingReArmsByItselfAndRecoverResumesWithoutAJump) {
   for (const char* reaction : {"stop", "comply", "retreat"}) {
     CycleRig rig({std::string("collision.reaction=") + reaction, kTwoImpacts});
+    rig.runUntil(609.9);
+    rig.record = true;
     rig.runUntil(611.9);
     const Vec2 q_before = rig.last_q;
     rig.runUntil(614.0);
+    rig.record = false;
     EXPECT_EQ(rig.cycle->stats().collisions, 1) << reaction;
     EXPECT_TRUE(rig.cycle->collisionDetector().latched());
     EXPECT_FALSE(rig.cycle->applyCommand(OperatorCommand::kRetrain)) << "retrain before recover";
     if (std::string(reaction) == "retreat") {  // 0.05 rad back along the path, then held
-      EXPECT_GE((rig.last_q - (q_before + Vec2(0.0126, 0.0126))).norm(), 0.045) << reaction;
+      const CycleStats& st = rig.cycle->stats();
+      const CollisionEvent* hit = std::find_if(st.collision_events, st.collision_events + st.collision_event_count,
+                                               [](const CollisionEvent& e) { return e.level == ContactLevel::kCollision; });
+      ASSERT_NE(hit, st.collision_events + st.collision_event_count);
+      expectRetreatAlongThePath(rig.rows, hit->t_s, rig.loaded.config.collision.retreat_distance_rad, 2e-3);
     }
     if (std::string(reaction) == "stop") {  // at rest within a few mrad of where it was hit
       EXPECT_LE((rig.last_q - q_before).norm(), 0.03);

@@ -30,6 +30,12 @@ struct Case {
   std::string plant_sets;
   std::string stationary = "config/experiments/estimate_pushes.yaml";
   std::string dynamic = "config/experiments/estimate_dynamic_pushes.yaml";
+  // What the detector reports in the stationary, dynamic and compliance runs (reaction
+  // none): contacts, and how many of them crossed the collision thresholds (would react).
+  struct Contacts {
+    int contacts, would_react;
+  };
+  Contacts stationary_contacts{6, 6}, dynamic_contacts{7, 7}, compliance_contacts{5, 3};
 };
 
 // Runs one task of the workflow; the summary.
@@ -101,20 +107,34 @@ void expectComplianceMusts(const YAML::Node& s) {
   EXPECT_FALSE(c["no_push_limit_cycle"]["limit_cycle"].as<bool>());
 }
 
-// Collisions (issue 19) with the rig's own settings: training, the estimation and
-// compliance runs report no collision (their pushes are contacts, not reacted to); free
-// (4-9) tracking detects nothing; the impact of config/experiments/collision.yaml is
-// stopped within 20 ms (14.3 ms; 15.0 ms in the second case).
-void expectCollisionMusts(const Case& c, const TempDir& dir, const std::string& learned,
-                          const std::vector<YAML::Node>& runs) {
-  for (const YAML::Node& s : runs) {
-    ASSERT_TRUE(s.IsMap());
-    EXPECT_EQ(s["collision"]["count"].as<int>(), 0) << s["config"];
-  }
-  EXPECT_EQ(runs[0]["collision"]["contacts"].as<int>(), 0);  // training: nothing at all
+// Collisions (issue 19) with the rig's own settings: training reacts (stop) and detects
+// nothing; the estimation and compliance runs do not react (reaction none, nothing can
+// latch), so what they show is the detector's count of contacts and of those that crossed
+// the collision thresholds, i.e. would have been reacted to. The compliance run's three
+// include one at 8.6 s, in the hold before its push (joint 1 at 5.5 N m against 3.0 N m):
+// a reacting run would stop there. Free (4-9) tracking detects nothing; the impact of
+// config/experiments/collision.yaml is stopped within 20 ms (14.3 ms; 15.0 ms in the
+// second case).
+void expectContacts(const YAML::Node& s, const Case::Contacts& expected, const char* run) {
+  ASSERT_TRUE(s.IsMap());
+  const YAML::Node c = s["collision"];
+  EXPECT_EQ(c["reaction"].as<std::string>(), "none") << run;
+  EXPECT_EQ(c["count"].as<int>(), 0) << run;
+  EXPECT_EQ(c["contacts"].as<int>(), expected.contacts) << run;
+  EXPECT_EQ(c["would_react"].as<int>(), expected.would_react) << run;
+}
+
+void expectCollisionMusts(const Case& c, const TempDir& dir, const std::string& learned, const YAML::Node& train,
+                          const YAML::Node& stationary, const YAML::Node& dynamic, const YAML::Node& compliance) {
+  ASSERT_TRUE(train.IsMap());
+  EXPECT_EQ(train["collision"]["reaction"].as<std::string>(), "stop");
+  EXPECT_EQ(train["collision"]["count"].as<int>() + train["collision"]["contacts"].as<int>(), 0);  // nothing at all
+  expectContacts(stationary, c.stationary_contacts, "stationary");
+  expectContacts(dynamic, c.dynamic_contacts, "dynamic");
+  expectContacts(compliance, c.compliance_contacts, "compliance");
   const YAML::Node free_run = runTask(c, "estimate_dynamic", "", dir / "free_tracking", learned);
   ASSERT_TRUE(free_run.IsMap());
-  EXPECT_EQ(free_run["collision"]["count"].as<int>() + free_run["collision"]["contacts"].as<int>(), 0);
+  EXPECT_EQ(free_run["collision"]["contacts"].as<int>() + free_run["collision"]["would_react"].as<int>(), 0);
   const YAML::Node hit = runTask(c, "estimate_dynamic", "config/experiments/collision.yaml", dir / "collision", learned);
   ASSERT_TRUE(hit.IsMap());
   EXPECT_EQ(hit["collision"]["count"].as<int>(), 1);
@@ -144,7 +164,7 @@ TEST(RigWorkflow, TheRigConfigsOnTheRigLikePlantMeetTheIssue) {
       runTask(c, "compliance", "config/experiments/compliance_push.yaml", dir / "compliance", learned);
   ASSERT_TRUE(compliance.IsMap());
   expectComplianceMusts(compliance);
-  expectCollisionMusts(c, dir, learned, {train, stationary, dynamic, compliance});
+  expectCollisionMusts(c, dir, learned, train, stationary, dynamic, compliance);
 }
 
 // The settings must hold where they were not chosen: a second seed on a plant that is not
@@ -163,6 +183,8 @@ TEST(RigWorkflow, TheSameSettingsHoldOnASecondCaseAndUnseenPushes) {
       " --set 'sim.encoder.initial_count=[1000, 16771216]'";
   c.stationary = "tests/data/experiments/unseen_stationary_pushes.yaml";
   c.dynamic = "tests/data/experiments/unseen_dynamic_pushes.yaml";
+  c.stationary_contacts = {5, 4};
+  c.dynamic_contacts = {11, 8};
   const YAML::Node train = runTask(c, "train", "", dir / "train", "");
   ASSERT_TRUE(train.IsMap());
   expectTrainingMusts(train, 10.0);  // +3.8 / +4.1 / +2.7 / -4.1 %
@@ -179,23 +201,36 @@ TEST(RigWorkflow, TheSameSettingsHoldOnASecondCaseAndUnseenPushes) {
       runTask(c, "compliance", "config/experiments/compliance_push.yaml", dir / "compliance", learned);
   ASSERT_TRUE(compliance.IsMap());
   expectComplianceMusts(compliance);  // -12.9 %, 0.12 mm
-  expectCollisionMusts(c, dir, learned, {train, stationary, dynamic, compliance});
+  expectCollisionMusts(c, dir, learned, train, stationary, dynamic, compliance);
 }
 
 // The unseen dynamic schedule on the tuned plant: three of its eight pushes start within
 // 0.3 s of a velocity reversal, where both estimators hold their value through the window
 // (about 0.23 s) unless the force leaves estimator.reversal_hold.release_nm. The observer's
-// best-fit delay is 11.7 ms here (7.5 ms on the standard schedule): past the 10 ms must, and
-// held to what was measured so that it cannot get worse unnoticed.
-TEST(RigWorkflow, UnseenDynamicPushesOnTheTunedPlant) {
-  TempDir dir;
+// best-fit delay is 11.8 ms here (7.5 ms on the standard schedule): past the 10 ms must.
+YAML::Node unseenDynamicOnTheTunedPlant(const TempDir& dir) {
   Case c;
   const YAML::Node train = runTask(c, "train", "", dir / "train", "");
-  ASSERT_TRUE(train.IsMap());
-  const YAML::Node dynamic = runTask(c, "estimate_dynamic", "tests/data/experiments/unseen_dynamic_pushes.yaml",
-                                     dir / "estimate_dynamic", dir / "train/learned_params.yaml");
+  if (!train.IsMap()) return train;
+  return runTask(c, "estimate_dynamic", "tests/data/experiments/unseen_dynamic_pushes.yaml", dir / "estimate_dynamic",
+                 dir / "train/learned_params.yaml");
+}
+
+// Every must but the delay, and the delay held to what was measured (11.81 ms: the README's
+// 11.8 plus half its last digit) so that it cannot get worse unnoticed.
+TEST(RigWorkflow, UnseenDynamicPushesOnTheTunedPlant) {
+  TempDir dir;
+  const YAML::Node dynamic = unseenDynamicOnTheTunedPlant(dir);
   ASSERT_TRUE(dynamic.IsMap());
-  expectEstimationMusts(dynamic, 10.0, 13.0);  // max 4.7 / 3.1 / 5.5 N, RMS <= 0.90 N
+  expectEstimationMusts(dynamic, 10.0, 11.85);  // max 4.8 / 3.2 / 5.6 N, RMS <= 0.90 N
+}
+
+// The must, 10 ms. A known miss: CTest label known_miss, outside the pass/fail set.
+TEST(RigWorkflow, KnownMiss_UnseenDynamicPushesOnTheTunedPlantObserverDelayWithin10ms) {
+  TempDir dir;
+  const YAML::Node dynamic = unseenDynamicOnTheTunedPlant(dir);
+  ASSERT_TRUE(dynamic.IsMap());
+  expectEstimationMusts(dynamic, 10.0, 10.0);  // 11.81 ms
 }
 
 }  // namespace

@@ -8,6 +8,12 @@
 //               clears itself after clear_s below every contact threshold.
 //   collision   the same against the collision thresholds: latched until recover().
 //
+// With contact_only (collision.reaction: none) nothing latches, but the collision thresholds
+// are still evaluated: a contact event that crosses them for debounce_s counts once as
+// "would react" (what a reacting run would have latched and reacted to), so that a run whose
+// job is contact still says whether its contacts are collisions. Without contact_only every
+// latched collision counts.
+//
 // Each threshold is raised while the motion makes the model weaker: for joint i by
 // accelerating_factor while |ddq_d,i| >= accelerating_rad_s2 (inertia errors), by
 // reversal_factor near a velocity reversal, |dq_d,i| < reversal_velocity_rad_s with
@@ -22,6 +28,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 
 #include "armd/core/types.hpp"
 
@@ -68,6 +75,7 @@ struct CollisionUpdate {
   ContactLevel level = ContactLevel::kNone;  // now (a collision stays until recover())
   bool new_contact = false;                   // this cycle began a contact event
   bool new_collision = false;                 // this cycle latched a collision
+  bool new_would_react = false;               // ... or, with contact_only, would have
 };
 
 class CollisionDetector {
@@ -90,6 +98,10 @@ class CollisionDetector {
   bool eventOpen() const { return event_open_; }
   // Whether joint i's thresholds are raised (accelerating or near a reversal) now.
   bool raised(int joint) const { return raised_[joint]; }
+  // Events that latched, or with contact_only would have latched, a collision since reset(),
+  // and when the first did (NaN before).
+  int wouldReact() const { return would_react_; }
+  double wouldReactFirstS() const { return would_react_first_s_; }
 
  private:
   // Largest ratio signal / threshold over the channels, and which channel.
@@ -113,6 +125,9 @@ class CollisionDetector {
   bool raised_[kJoints] = {false, false};
   Vec2 factor_ = Vec2::Ones();
   double cartesian_factor_ = 1.0;
+  int would_react_ = 0;
+  double would_react_first_s_ = std::numeric_limits<double>::quiet_NaN();  // until the first
+  bool event_would_react_ = false;     // the open event has counted in would_react_
 };
 
 }  // namespace armd
