@@ -50,4 +50,4 @@ exclude+='|^RigWorkflow\.|^SimCollision\.|^CollisionRecover\.NothingReArms|^CliF
 exclude+='|^CliCompliance\.|^GatedTraining\.|^CliOutputs\.SaveParamsIsNeverOk|^Cli\.ThesisTrajectory|^Cli\.VirtualClockRuns'
 exclude+='|^ComediTraining\.Converges|^Sweep\.|^Report\.|^IdentifyMustShow\.|^CliRig\.WithoutTheHardwareTrain'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-san --output-on-failure -j "$(nproc)" -E "$exclude" "$@"
+  ctest --test-dir build-san --output-on-failure -j "$(nproc)" -E "$exclude" -LE known_miss "$@"

@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <vector>
 #include <string>
 
@@ -223,9 +222,15 @@ OnPath alongPath(const std::vector<Vec2>& path, const Vec2& p) {
 // back along that path from the furthest point it reached (where the brake ended).
 void expectRetreatAlongThePath(const std::vector<CycleRig::Row>& rows, double t_collision_s, double distance_rad,
                                double tol_rad) {
-  std::vector<Vec2> path;  // the nominal before the impact, and the last 0.1 s's extension
-  std::vector<Vec2> after;
-  for (const CycleRig::Row& r : rows) (r.t_s < t_collision_s ? path : after).push_back(r.t_s < t_collision_s ? r.q_d : r.q);
+  std::vector<Vec2> path;   // the nominal before the impact
+  std::vector<Vec2> after;  // the measured position from the reaction on
+  for (const CycleRig::Row& r : rows) {
+    if (r.t_s < t_collision_s) {
+      path.push_back(r.q_d);
+    } else {
+      after.push_back(r.q);
+    }
+  }
   ASSERT_GT(path.size(), 3000u);
   ASSERT_GT(after.size(), 3000u);
   // The nominal ahead of the impact, extrapolated 0.1 s along its last direction: the
@@ -240,12 +245,10 @@ void expectRetreatAlongThePath(const std::vector<CycleRig::Row>& rows, double t_
   }
   const OnPath end = alongPath(path, after.back());
   const double at_impact = alongPath(path, path[path.size() - 2]).arc;
+  // Measured: off the path <= 1.3e-5 rad, the brake's overshoot 0.6 mrad, back 0.0508 rad.
   EXPECT_LE(worst_off, tol_rad) << "off the path";
   EXPECT_LT(end.arc, at_impact) << "it ends behind where it was hit";
-  EXPECT_NEAR(furthest - end.arc, distance_rad, 0.1 * distance_rad) << "back along the path";
-  // Reported for the comment's numbers.
-  std::printf("retreat: off the path <= %.2e rad; brake overshoot %.4f rad; back %.4f rad (of %.4f)\n", worst_off,
-              furthest - at_impact, furthest - end.arc, distance_rad);
+  EXPECT_NEAR(furthest - end.arc, distance_rad, 0.05 * distance_rad) << "back along the path";
 }
 
 const char* kTwoImpacts =
@@ -269,7 +272,7 @@ TEST(CollisionRecover, NothingReArmsByItselfAndRecoverResumesWithoutAJump) {
       const CollisionEvent* hit = std::find_if(st.collision_events, st.collision_events + st.collision_event_count,
                                                [](const CollisionEvent& e) { return e.level == ContactLevel::kCollision; });
       ASSERT_NE(hit, st.collision_events + st.collision_event_count);
-      expectRetreatAlongThePath(rig.rows, hit->t_s, rig.loaded.config.collision.retreat_distance_rad, 2e-3);
+      expectRetreatAlongThePath(rig.rows, hit->t_s, rig.loaded.config.collision.retreat_distance_rad, 1e-4);
     }
     if (std::string(reaction) == "stop") {  // at rest within a few mrad of where it was hit
       EXPECT_LE((rig.last_q - q_before).norm(), 0.03);
