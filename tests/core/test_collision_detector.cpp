@@ -1,6 +1,8 @@
 // The two-level collision detector (issue 19) on synthetic signals: no I/O, no plant.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "armd/core/collision_detector.hpp"
 
 namespace armd {
@@ -135,6 +137,66 @@ TEST(CollisionDetector, ContactOnlyNeverLatches) {
   EXPECT_EQ(collisions, 0);
   EXPECT_EQ(contacts, 1);
   EXPECT_EQ(r.d.level(), ContactLevel::kNone);
+}
+
+// Contact only: the collision thresholds are still evaluated, and a contact event that
+// crosses them (debounced) counts once as "would react"; one that stays below does not.
+TEST(CollisionDetector, ContactOnlyCountsTheContactsThatWouldHaveReacted) {
+  CollisionSettings s = settings();
+  s.contact_only = true;
+  DetectorRun r(s);
+  r.steps(1500, Vec2::Zero());
+  EXPECT_EQ(r.d.wouldReact(), 0);
+  EXPECT_TRUE(std::isnan(r.d.wouldReactFirstS()));
+  r.steps(100, Vec2(0.0, 1.5));  // a contact (1 N m), below the collision threshold (2 N m)
+  r.steps(400, Vec2::Zero());
+  EXPECT_EQ(r.d.wouldReact(), 0);
+  // Above 2 N m for two cycles (under the 3-cycle debounce), then a third: counts once,
+  // however long it stays; the level stays a contact.
+  r.steps(5, Vec2(1.5, 0.0));
+  r.steps(2, Vec2(2.5, 0.0));
+  r.steps(1, Vec2(1.5, 0.0));
+  EXPECT_EQ(r.d.wouldReact(), 0);
+  const double t0 = r.t;
+  EXPECT_FALSE(r.step(Vec2(2.5, 0.0)).new_would_react);
+  EXPECT_FALSE(r.step(Vec2(2.5, 0.0)).new_would_react);
+  EXPECT_TRUE(r.step(Vec2(2.5, 0.0)).new_would_react);
+  EXPECT_DOUBLE_EQ(r.d.wouldReactFirstS(), t0 + 3.0 / kRate);
+  r.steps(300, Vec2(2.5, 0.0));
+  r.steps(50, Vec2(1.5, 0.0));
+  r.steps(300, Vec2(2.5, 0.0));  // the same contact event
+  EXPECT_EQ(r.d.wouldReact(), 1);
+  EXPECT_EQ(r.d.level(), ContactLevel::kContact);
+  EXPECT_FALSE(r.d.latched());
+  // Cleared, the next contact past the collision thresholds counts again (nothing latched);
+  // the first time stays.
+  r.steps(400, Vec2::Zero());
+  r.steps(10, Vec2::Zero(), Vec3(0.0, 0.0, 7.0));
+  EXPECT_EQ(r.d.wouldReact(), 2);
+  EXPECT_DOUBLE_EQ(r.d.wouldReactFirstS(), t0 + 3.0 / kRate);
+  // Raised thresholds apply as they would to a reaction: 5.5 N m through a reversal is
+  // below 3 x 2 N m.
+  r.steps(400, Vec2::Zero());
+  r.steps(100, Vec2(5.5, 0.0), Vec3::Zero(), Vec2(0.005, 0.1), Vec2(0.04, 0.0));
+  EXPECT_EQ(r.d.wouldReact(), 2);
+}
+
+// With reactions, every latched collision is one that reacted.
+TEST(CollisionDetector, WouldReactIsTheCollisionsWhenReacting) {
+  DetectorRun r(settings());
+  r.steps(1500, Vec2::Zero());
+  int contacts = 0, collisions = 0;
+  r.steps(100, Vec2(2.5, 0.0), Vec3::Zero(), Vec2(0.1, 0.1), Vec2::Zero(), &contacts, &collisions);
+  EXPECT_EQ(collisions, 1);
+  EXPECT_EQ(r.d.wouldReact(), 1);
+  r.steps(400, Vec2::Zero());
+  r.steps(100, Vec2(2.5, 0.0));  // latched: nothing new until recover
+  EXPECT_EQ(r.d.wouldReact(), 1);
+  r.d.recover();
+  r.steps(1500, Vec2::Zero());
+  r.steps(100, Vec2(2.5, 0.0), Vec3::Zero(), Vec2(0.1, 0.1), Vec2::Zero(), &contacts, &collisions);
+  EXPECT_EQ(collisions, 2);
+  EXPECT_EQ(r.d.wouldReact(), 2);
 }
 
 TEST(CollisionDetector, RejectsThresholdsThatCannotWork) {
