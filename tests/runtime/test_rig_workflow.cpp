@@ -142,6 +142,30 @@ void expectCollisionMusts(const Case& c, const TempDir& dir, const std::string& 
   EXPECT_LE(hit["collision"]["latency_ms"].as<double>(), 20.0);
 }
 
+// A 20 N impact (20 ms rise) inside the reversal window of estimate_dynamic's (4-9)
+// tracking, with the rig's thresholds (x reversal_factor 3.0 there): the tracking reverses
+// at 16.47 s, |dq_d| < 0.01 rad/s from 16.21 to 16.72 s. Each start's latency [ms], NaN if
+// nothing was detected; the must is 20 ms (issue 19). Today: 14.7 ms at 16.42 s; at 16.47 s
+// not detected at all (the 20 N ends inside the window, under its 30 N); at 16.52 and
+// 16.65 s caught only as the window closes, 206 and 76 ms after the onset. Issue 28 retires
+// the raised factor.
+const char* const kReversalImpactStarts[] = {"16.42", "16.47", "16.52", "16.65"};
+std::vector<double> reversalImpactLatenciesMs(const Case& c, const TempDir& dir, const std::string& learned) {
+  std::vector<double> latencies;
+  for (const char* start : kReversalImpactStarts) {
+    Case impact = c;
+    impact.plant_sets += std::string(" --set 'sim.external_force.pushes=[{start_s: ") + start +
+                         ", direction: [0.396, 0.682, 0.615], peak_n: 20, rise_s: 0.02, hold_s: 0.2}]'";
+    const YAML::Node s =
+        runTask(impact, "estimate_dynamic", "config/experiments/collision.yaml", dir / ("reversal_" + std::string(start)),
+                learned);
+    if (!s.IsMap()) return {};
+    EXPECT_LE(s["collision"]["count"].as<int>(), 1) << start;
+    latencies.push_back(s["collision"]["count"].as<int>() == 1 ? s["collision"]["latency_ms"].as<double>() : NAN);
+  }
+  return latencies;
+}
+
 TEST(RigWorkflow, TheRigConfigsOnTheRigLikePlantMeetTheIssue) {
   TempDir dir;
   const Case c;
@@ -165,6 +189,26 @@ TEST(RigWorkflow, TheRigConfigsOnTheRigLikePlantMeetTheIssue) {
   ASSERT_TRUE(compliance.IsMap());
   expectComplianceMusts(compliance);
   expectCollisionMusts(c, dir, learned, train, stationary, dynamic, compliance);
+  // The reversal window: a known miss (KnownMiss_ below), held here to today's latencies
+  // where it detects at all, so that they cannot get worse.
+  const std::vector<double> reversal = reversalImpactLatenciesMs(c, dir, learned);
+  ASSERT_EQ(reversal.size(), 4u);
+  EXPECT_LE(reversal[0], 14.7);  // 14.67 ms
+  EXPECT_LE(reversal[2], 206.5);  // 206.3 ms
+  EXPECT_LE(reversal[3], 76.5);   // 76.3 ms
+}
+
+// The must (issue 19: within the latency bound, 20 ms on the rig-like plant, inside a
+// reversal window too). A known miss: CTest label known_miss, outside the pass/fail set.
+TEST(RigWorkflow, KnownMiss_AnImpactInsideAReversalWindowIsStoppedWithin20ms) {
+  TempDir dir;
+  const Case c;
+  ASSERT_TRUE(runTask(c, "train", "", dir / "train", "").IsMap());
+  const std::vector<double> reversal = reversalImpactLatenciesMs(c, dir, dir / "train/learned_params.yaml");
+  ASSERT_EQ(reversal.size(), 4u);
+  for (std::size_t k = 0; k < reversal.size(); ++k) {
+    EXPECT_LE(reversal[k], 20.0) << "start " << kReversalImpactStarts[k] << " s (NaN: not detected)";
+  }
 }
 
 // The settings must hold where they were not chosen: a second seed on a plant that is not
