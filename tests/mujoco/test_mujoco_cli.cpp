@@ -114,7 +114,8 @@ TEST(CliMujoco, RigConfigsOnTheMujocoPlant) {
   // Stationary: main max 1.8 / 3.3 / 2.4 N, RMS <= 0.48 N, zero-force <= 0.16 N; observer
   // RMS <= 0.42 N, 7.6 ms; six of the seven pushes are contacts, all six past the collision
   // thresholds.
-  expectEstimate(rig.run("estimate", "estimate", "config/experiments/estimate_pushes.yaml"), 7.0, {1.0, 1.0, 1.0}, 6, 6);
+  expectEstimate(rig.run("estimate", "estimate", "config/experiments/estimate_pushes.yaml"), 7.0, {1.0, 1.0, 1.0}, 6,
+                 6);
   // Dynamic: main max 2.5 / 3.8 / 2.7 N, RMS 0.49 / 1.01 / 0.76 N, zero-force <= 0.89 N;
   // observer RMS <= 0.96 N, 6.1 ms. RMS y is a known miss (must 1.0 N): held to 1.01 N plus
   // half its last digit.

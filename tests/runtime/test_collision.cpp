@@ -269,8 +269,9 @@ TEST(CollisionRecover, NothingReArmsByItselfAndRecoverResumesWithoutAJump) {
     EXPECT_FALSE(rig.cycle->applyCommand(OperatorCommand::kRetrain)) << "retrain before recover";
     if (std::string(reaction) == "retreat") {  // 0.05 rad back along the path, then held
       const CycleStats& st = rig.cycle->stats();
-      const CollisionEvent* hit = std::find_if(st.collision_events, st.collision_events + st.collision_event_count,
-                                               [](const CollisionEvent& e) { return e.level == ContactLevel::kCollision; });
+      const CollisionEvent* hit =
+          std::find_if(st.collision_events, st.collision_events + st.collision_event_count,
+                       [](const CollisionEvent& e) { return e.level == ContactLevel::kCollision; });
       ASSERT_NE(hit, st.collision_events + st.collision_event_count);
       expectRetreatAlongThePath(rig.rows, hit->t_s, rig.loaded.config.collision.retreat_distance_rad, 1e-4);
     }

@@ -156,9 +156,8 @@ std::vector<double> reversalImpactLatenciesMs(const Case& c, const TempDir& dir,
     Case impact = c;
     impact.plant_sets += std::string(" --set 'sim.external_force.pushes=[{start_s: ") + start +
                          ", direction: [0.396, 0.682, 0.615], peak_n: 20, rise_s: 0.02, hold_s: 0.2}]'";
-    const YAML::Node s =
-        runTask(impact, "estimate_dynamic", "config/experiments/collision.yaml", dir / ("reversal_" + std::string(start)),
-                learned);
+    const YAML::Node s = runTask(impact, "estimate_dynamic", "config/experiments/collision.yaml",
+                                 dir / ("reversal_" + std::string(start)), learned);
     if (!s.IsMap()) return {};
     EXPECT_LE(s["collision"]["count"].as<int>(), 1) << start;
     latencies.push_back(s["collision"]["count"].as<int>() == 1 ? s["collision"]["latency_ms"].as<double>() : NAN);
@@ -193,7 +192,7 @@ TEST(RigWorkflow, TheRigConfigsOnTheRigLikePlantMeetTheIssue) {
   // where it detects at all, so that they cannot get worse.
   const std::vector<double> reversal = reversalImpactLatenciesMs(c, dir, learned);
   ASSERT_EQ(reversal.size(), 4u);
-  EXPECT_LE(reversal[0], 14.7);  // 14.67 ms
+  EXPECT_LE(reversal[0], 14.7);   // 14.67 ms
   EXPECT_LE(reversal[2], 206.5);  // 206.3 ms
   EXPECT_LE(reversal[3], 76.5);   // 76.3 ms
 }

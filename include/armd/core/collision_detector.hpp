@@ -127,7 +127,8 @@ class CollisionDetector {
   double cartesian_factor_ = 1.0;
   int would_react_ = 0;
   double would_react_first_s_ = std::numeric_limits<double>::quiet_NaN();  // until the first
-  bool event_would_react_ = false;     // the open event has counted in would_react_
+  // The open event has counted in would_react_.
+  bool event_would_react_ = false;
 };
 
 }  // namespace armd
