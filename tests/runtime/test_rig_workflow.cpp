@@ -110,11 +110,12 @@ void expectComplianceMusts(const YAML::Node& s) {
 // Collisions (issue 19) with the rig's own settings: training reacts (stop) and detects
 // nothing; the estimation and compliance runs do not react (reaction none, nothing can
 // latch), so what they show is the detector's count of contacts and of those that crossed
-// the collision thresholds, i.e. would have been reacted to. The compliance run's three
-// include one at 8.6 s, in the hold before its push (joint 1 at 5.5 N m against 3.0 N m):
-// a reacting run would stop there. Free (4-9) tracking detects nothing; the impact of
-// config/experiments/collision.yaml is stopped within 20 ms (14.3 ms; 15.0 ms in the
-// second case).
+// the collision thresholds, i.e. would have been reacted to. Four of the compliance run's
+// five contacts have no true contact (8.6 s, in the hold before its push, and three after
+// the push ends): two of them cross the collision thresholds (at 8.6 s joint 1 peaks at
+// 5.5 N m against 3.0 N m), so a reacting run would stop there. Free (4-9) tracking
+// detects nothing; the impact of config/experiments/collision.yaml is stopped within 20 ms
+// (14.3 ms; 15.0 ms in the second case).
 void expectContacts(const YAML::Node& s, const Case::Contacts& expected, const char* run) {
   ASSERT_TRUE(s.IsMap());
   const YAML::Node c = s["collision"];
