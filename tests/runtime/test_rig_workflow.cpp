@@ -207,7 +207,8 @@ TEST(RigWorkflow, KnownMiss_AnImpactInsideAReversalWindowIsStoppedWithin20ms) {
   const std::vector<double> reversal = reversalImpactLatenciesMs(c, dir, dir / "train/learned_params.yaml");
   ASSERT_EQ(reversal.size(), 4u);
   for (std::size_t k = 0; k < reversal.size(); ++k) {
-    EXPECT_LE(reversal[k], 20.0) << "start " << kReversalImpactStarts[k] << " s (NaN: not detected)";
+    EXPECT_LE(reversal[k], 20.0) << "start " << kReversalImpactStarts[k] << " s"
+                                 << (std::isnan(reversal[k]) ? ": not detected" : "");
   }
 }
 
