@@ -4,8 +4,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cerrno>
-#include <cstdarg>
 #include <cstdio>
 #include <cmath>
 #include <cstring>
@@ -65,13 +65,35 @@ std::string CsvFile::errorText() const {
 
 void CsvFile::append(const char* text, std::size_t size) { buffer_.append(text, size); }
 
-void CsvFile::appendf(const char* format, ...) {
+std::size_t formatCsvNumber(double v, int precision, bool fixed, char* out, std::size_t size) {
+  if (std::isnan(v) || std::isinf(v)) {
+    const char* text = std::isnan(v) ? (std::signbit(v) ? "-nan" : "nan") : (v < 0 ? "-inf" : "inf");
+    const std::size_t n = std::strlen(text);
+    if (n > size) return 0;
+    std::memcpy(out, text, n);
+    return n;
+  }
+  const std::to_chars_result r =
+      std::to_chars(out, out + size, v, fixed ? std::chars_format::fixed : std::chars_format::general, precision);
+  return r.ec == std::errc() ? static_cast<std::size_t>(r.ptr - out) : 0;
+}
+
+void CsvFile::appendNumber(double v, int precision, bool fixed) {
   char cell[64];
-  va_list args;
-  va_start(args, format);
-  const int n = std::vsnprintf(cell, sizeof cell, format, args);
-  va_end(args);
-  if (n > 0) append(cell, std::min<std::size_t>(static_cast<std::size_t>(n), sizeof cell - 1));
+  append(cell, formatCsvNumber(v, precision, fixed, cell, sizeof cell));
+}
+
+void CsvFile::appendInt(long v) {
+  char cell[24];
+  const std::to_chars_result r = std::to_chars(cell, cell + sizeof cell, v);
+  if (r.ec == std::errc()) append(cell, static_cast<std::size_t>(r.ptr - cell));
+}
+
+void CsvFile::appendCells(const double* v, int count, int precision) {
+  for (int k = 0; k < count; ++k) {
+    append(",", 1);
+    appendNumber(v[k], precision);
+  }
 }
 
 void CsvFile::endRow() {
@@ -142,8 +164,12 @@ std::string controlCsvHeader() {
 
 void CsvFile::writeControl(const ControlRecord& r) {
   if (fd_ < 0) return;
-  const auto pair = [this](const double v[kJoints]) { appendf(",%.10g,%.10g", v[0], v[1]); };
-  appendf("%.6f,%d,%d", r.t_s, r.phase, r.adapting);
+  const auto pair = [this](const double v[kJoints]) { appendCells(v, kJoints, 10); };
+  appendNumber(r.t_s, 6, true);
+  append(",", 1);
+  appendInt(r.phase);
+  append(",", 1);
+  appendInt(r.adapting);
   pair(r.q_d);
   pair(r.dq_d);
   pair(r.ddq_d);
@@ -161,14 +187,14 @@ void CsvFile::writeControl(const ControlRecord& r) {
   pair(r.tau_residual_nm);
   pair(r.tau_momentum_nm);
   pair(r.tau_main_nm);
-  for (const double* v : {r.f_main_n, r.f_shadow_n, r.f_reference_n, r.f_sensor_n, r.f_true_n}) {
-    appendf(",%.8g,%.8g,%.8g", v[0], v[1], v[2]);
-  }
+  for (const double* v : {r.f_main_n, r.f_shadow_n, r.f_reference_n, r.f_sensor_n, r.f_true_n}) appendCells(v, 3, 8);
   pair(r.q_nominal);
-  appendf(",%.8g,%.8g,%.8g", r.deflection_m[0], r.deflection_m[1], r.deflection_m[2]);
-  appendf(",%.8g,%.8g,%.8g", r.f_compliance_n[0], r.f_compliance_n[1], r.f_compliance_n[2]);
+  appendCells(r.deflection_m, 3, 8);
+  appendCells(r.f_compliance_n, 3, 8);
   pair(r.tau_detect_nm);
-  appendf(",%.8g,%.8g,%.8g,%d", r.f_detect_n[0], r.f_detect_n[1], r.f_detect_n[2], r.contact_level);
+  appendCells(r.f_detect_n, 3, 8);
+  append(",", 1);
+  appendInt(r.contact_level);
   endRow();
 }
 
@@ -184,11 +210,10 @@ std::string paramsCsvHeader(const RbfLattice lattice[kJoints]) {
 
 void CsvFile::writeParams(const ParamsRecord& r, const int node_count[kJoints]) {
   if (fd_ < 0) return;
-  appendf("%.6f", r.t_s);
-  for (double a : r.a_hat) appendf(",%.10g", a);
-  for (int i = 0; i < kJoints; ++i)
-    for (int n = 0; n < node_count[i]; ++n) appendf(",%.10g", r.rbf[i][n]);
-  for (int i = 0; i < kJoints; ++i) appendf(",%.10g,%.10g", r.hinge[i][0], r.hinge[i][1]);
+  appendNumber(r.t_s, 6, true);
+  appendCells(r.a_hat, kParams, 10);
+  for (int i = 0; i < kJoints; ++i) appendCells(r.rbf[i], node_count[i], 10);
+  for (int i = 0; i < kJoints; ++i) appendCells(r.hinge[i], 2, 10);
   endRow();
 }
 

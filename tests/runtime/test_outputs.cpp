@@ -10,6 +10,10 @@
 #include <unistd.h>
 
 #include <thread>
+#include <cstdio>
+#include <vector>
+#include <cstring>
+#include <cmath>
 
 #include "../support/run_util.hpp"
 #include "armd/runtime/command_server.hpp"
@@ -36,6 +40,35 @@ std::vector<std::string> filesIn(const std::string& dir) {
   if (d) ::closedir(d);
   std::sort(names.begin(), names.end());
   return names;
+}
+
+// The CSV's numbers through std::to_chars are printf's, character for character, over
+// magnitudes, signs, zeros, denormals, non-finite values and the precisions the logs use.
+TEST(CsvNumbers, AreWhatPrintfWouldWrite) {
+  std::vector<double> values = {0.0, -0.0, 1.0, -1.0, 0.1, 1e-300, -4.9e-324, 2.2250738585072014e-308, 1e300,
+                                123456789.123456789, 9.9999999995, 0.000123456789012345, 1e16, 1e17, 3.0e-5,
+                                std::nan(""), -std::nan(""), HUGE_VAL, -HUGE_VAL, 600.000333, 1e-7};
+  std::uint64_t state = 88172645463325252ull;  // xorshift: random bit patterns, every exponent
+  for (int k = 0; k < 20000; ++k) {
+    state ^= state << 13;
+    state ^= state >> 7;
+    state ^= state << 17;
+    double v;
+    std::memcpy(&v, &state, sizeof v);
+    values.push_back(v);
+    values.push_back(static_cast<double>(static_cast<std::int64_t>(state >> 20)) * 1e-9);
+  }
+  char ours[64], theirs[64];
+  for (const double v : values) {
+    for (const int precision : {6, 8, 10}) {
+      for (const bool fixed : {false, true}) {
+        if (fixed && std::isfinite(v) && std::abs(v) > 1e15) continue;  // "%.6f" of 1e300 is longer than a cell
+        const std::size_t n = formatCsvNumber(v, precision, fixed, ours, sizeof ours);
+        std::snprintf(theirs, sizeof theirs, fixed ? "%.*f" : "%.*g", precision, v);
+        EXPECT_EQ(std::string(ours, n), std::string(theirs)) << precision << (fixed ? "f" : "g");
+      }
+    }
+  }
 }
 
 TEST(LogDirectory, OneRunAtATime) {

@@ -21,6 +21,13 @@ void writeFileAtomic(const std::string& path, const std::string& content);
 // written with write(2) in whole rows: after a failed or short write the file is cut back
 // to its last complete row, logging into it stops, and every row after that is counted as
 // lost. Nothing throws; the owner asks failed() / lostRows() / errorText().
+// Writes v as printf's "%.<precision>g" (or, with fixed, "%.<precision>f") would, into
+// out; returns the length (0 if it does not fit). Through std::to_chars, which the standard
+// defines by printf's rules and which is several times faster: the logger formats about
+// 66 numbers per control.csv row (the run's largest cost after the cycle; profiled in
+// issue 27). NaN and infinities as glibc prints them ("nan", "-nan", "inf", "-inf").
+std::size_t formatCsvNumber(double v, int precision, bool fixed, char* out, std::size_t size);
+
 class CsvFile {
  public:
   CsvFile() = default;
@@ -43,7 +50,9 @@ class CsvFile {
 
  private:
   void append(const char* text, std::size_t size);
-  void appendf(const char* format, ...) __attribute__((format(printf, 2, 3)));
+  void appendNumber(double v, int precision, bool fixed = false);  // as "%.<precision>g" / "f"
+  void appendInt(long v);
+  void appendCells(const double* v, int count, int precision);     // ",v0,v1,..." at "%.<precision>g"
   void endRow();
   bool writeBuffer();
 
