@@ -37,7 +37,9 @@ class SimBackend final : public Hal {
   }
 
   bool trueExternalForce(Vec3& f_n) const noexcept override {
-    f_n = f_ext_ + plant_.wallForce(plant_.q(), plant_.dq());
+    // The wall's sines and cosines only where there is a wall (profiled: 2 % of a training
+    // cycle); a zero is still added so that the sum is bit for bit what it was.
+    f_n = f_ext_ + (plant_.settings().wall.enabled ? plant_.wallForce(plant_.q(), plant_.dq()) : Vec3::Zero());
     return true;
   }
 
