@@ -42,6 +42,7 @@ add_executable(armd_runtime_tests
   runtime/test_outputs.cpp
   runtime/test_collision.cpp
   runtime/test_watch.cpp
+  runtime/test_timing_histogram.cpp
   runtime/test_telemetry.cpp
   scoring/test_cycle_scoring.cpp
 )

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 #include <stdlib.h>
 #include <grp.h>
+#include <pwd.h>
 #include <sched.h>
 #include <sys/stat.h>
 #include <yaml-cpp/yaml.h>
@@ -86,10 +87,12 @@ void checkParamsSave(const RunContext& ctx) {
   }
 }
 
-// What the real-time thread and the command socket will need, checked now (issue 18: these
-// failed after the start with exit 3 and partial outputs): the CPU exists for this
-// process, the socket's directory exists and is writable, its group exists, and nothing but
-// a stale socket sits at its path.
+// What the real-time thread and the command socket will need, checked before anything is
+// written (issue 18: these failed after the start with exit 3 and partial outputs), and
+// after the devices (issue 27: without the DAQ the operator's command names the device, not
+// /run/armd, which only tools/armd.service creates): the CPU exists for this process, the
+// socket's directory exists and is writable, its group exists, and nothing but a stale
+// socket sits at its path.
 void checkRealtimeSetup(const RunContext& ctx) {
   const Config& cfg = ctx.loaded.config;
   if (!cfg.realtime_clock) return;
@@ -110,7 +113,11 @@ void checkRealtimeSetup(const RunContext& ctx) {
   const std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
   struct stat st;
   if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
-    throw ConfigError(where + ": realtime.socket: directory '" + dir + "' does not exist");
+    const passwd* user = ::getpwuid(::geteuid());
+    throw ConfigError(where + ": realtime.socket: directory '" + dir + "' does not exist" +
+                      (dir == "/run/armd" ? " (tools/armd.service creates it at start)" : "") +
+                      "; create it: sudo install -d -m 0750 -o " + (user ? user->pw_name : "$USER") + " -g armd " +
+                      dir + " (the unit's mode and group), or choose another with --set realtime.socket=PATH");
   }
   if (::access(dir.c_str(), W_OK | X_OK) != 0) {
     throw ConfigError(where + ": realtime.socket: directory '" + dir + "' is not writable");
@@ -160,7 +167,6 @@ void prepare(const CliOptions& options, RunContext* ctx) {
   ctx->replace_outputs = options.replace_outputs;
   ctx->loaded.source.effective["run"]["log_dir"] = ctx->log_dir;
   checkParamsSave(*ctx);
-  checkRealtimeSetup(*ctx);
 }
 
 // What the CSV files of this run will take on disk, for the free-space check before motion:
@@ -399,6 +405,13 @@ int runArmd(const CliOptions& options) {
     spdlog::error("configuration {} is valid, but the devices are not usable (exit {})", ctx.loaded.config.source_file,
                   static_cast<int>(kExitHardware));
     return kExitHardware;
+  }
+  try {
+    checkRealtimeSetup(ctx);
+  } catch (const ConfigError& e) {
+    spdlog::error("{}", e.what());
+    spdlog::error("nothing was started or written (exit {})", static_cast<int>(kExitConfig));
+    return kExitConfig;
   }
   if (options.check_only) {
     spdlog::info("configuration {} is valid{}", ctx.loaded.config.source_file,

@@ -158,17 +158,25 @@ bool LogDrain::tryRequestSave() {
 void LogDrain::startThread(double period_ms) {
   running_.store(true);
   thread_ = std::thread([this, period_ms] {
+    const auto period = std::chrono::microseconds(static_cast<long>(period_ms * 1000));
     while (running_.load()) {
       drainOnce();
-      std::this_thread::sleep_for(std::chrono::microseconds(static_cast<long>(period_ms * 1000)));
+      std::unique_lock<std::mutex> lock(wake_mutex_);
+      wake_.wait_for(lock, period, [this] { return !running_.load(); });
     }
     drainOnce();
   });
 }
 
+// The logger's last drain starts at once, not after its sleep (a stop signal during a long
+// realtime.logger_period_ms is acted on promptly to the end, issue 27).
 void LogDrain::stopThread() {
   if (thread_.joinable()) {
-    running_.store(false);
+    {
+      const std::lock_guard<std::mutex> lock(wake_mutex_);
+      running_.store(false);
+    }
+    wake_.notify_all();
     thread_.join();
   }
 }

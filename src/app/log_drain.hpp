@@ -4,6 +4,7 @@
 #pragma once
 
 #include <atomic>
+#include <condition_variable>
 #include <mutex>
 #include <cstdint>
 #include <string>
@@ -127,6 +128,8 @@ class LogDrain {
   std::uint64_t compliance_dropped_ = 0;
   std::thread thread_;
   std::atomic<bool> running_{false};
+  std::mutex wake_mutex_;  // stopThread() wakes the logger from its sleep between drains
+  std::condition_variable wake_;
   std::atomic<int> saved_{0};
   std::atomic<int> failed_saves_{0};
   std::atomic<int> save_requests_{0}, saves_done_{0};

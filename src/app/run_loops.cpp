@@ -33,7 +33,9 @@ SaveReport saveReport(const LogDrain& logs) {
 }
 
 // save-params replies with what happened (issue 18): it waits, bounded, for the logger to
-// have written (or failed to write) request number `request`.
+// have written (or failed to write) request number `request`. A stop signal ends the wait
+// at once (issue 27), so that the supervisor acts on it within its tick; the reply then says
+// the save is unconfirmed (never "ok" without the file written).
 std::string awaitSave(const LogDrain& logs, int request) {
   const double give_up = steadyS() + 3.0;
   while (steadyS() < give_up) {
@@ -43,6 +45,10 @@ std::string awaitSave(const LogDrain& logs, int request) {
       std::snprintf(t, sizeof t, "%.3f", r.t_s);
       return r.ok ? "ok save-params: learned parameters at t = " + std::string(t) + " s written"
                   : "error: save-params failed: " + r.error;
+    }
+    if (pendingSignal() != 0) {
+      return "error: save-params not confirmed: armd is stopping (signal " + std::to_string(pendingSignal()) +
+             "); the log says whether it was written";
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }

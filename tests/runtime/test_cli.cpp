@@ -444,6 +444,48 @@ TEST(CliRealtime, SigtermStopsTheDaemonSafely) {
   EXPECT_NO_THROW(YAML::LoadFile(dir / "run/learned_params.yaml"));
 }
 
+// Issue 27: a save-params waits for the logger (up to 3 s); a SIGTERM in that wait is acted
+// on within the supervisor's tick, and the reply says the save is unconfirmed.
+TEST(CliRealtime, SigtermDuringASaveParamsWaitStopsAtOnce) {
+  TempDir dir;
+  const std::string sock = dir / "armd.sock";
+  // The slow logger: one drain a second, so a save-params waits up to a second.
+  const pid_t pid = startDaemon("--config config/sim_realtime.yaml --log-dir " + dir / "run" + " --set realtime.socket=" +
+                                    sock + " --set realtime.logger_period_ms=1000 --set trajectory.phases.2.duration_s=0" +
+                                    kRelaxedDeadlines,
+                                dir / "out.txt");
+  ASSERT_TRUE(waitForSocket(sock)) << readFile(dir / "out.txt");
+  // The first save is confirmed by a drain; the logger then sleeps a second, in which the
+  // second one waits.
+  ASSERT_EQ(ctl(sock, "save-params").rfind("ok save-params", 0), 0u);
+  using Clock = std::chrono::steady_clock;
+  std::string reply, error;
+  Clock::time_point replied;
+  std::thread client([&] {
+    sendCommand(sock, "save-params", &reply, &error);
+    replied = Clock::now();
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const Clock::time_point signalled = Clock::now();
+  kill(pid, SIGTERM);
+  const int code = waitExit(pid);
+  const double exit_s = std::chrono::duration<double>(Clock::now() - signalled).count();
+  client.join();
+  const double reply_s = std::chrono::duration<double>(replied - signalled).count();
+  const std::string out = readFile(dir / "out.txt");
+  EXPECT_EQ(code, 143) << out;
+  EXPECT_EQ(reply.rfind("error: save-params not confirmed: armd is stopping (signal 15)", 0), 0u) << reply << error;
+  // One tick is 20 ms; before, the reply and the stop waited for the logger's drain (~0.9 s
+  // here). The bounds leave room for a loaded CI VM.
+  EXPECT_LT(reply_s, 0.3) << reply;
+  EXPECT_LT(exit_s, 0.8) << out;
+  EXPECT_NE(out.find("outputs at zero volts"), std::string::npos) << out;
+  const YAML::Node s = summaryOf(dir / "run");
+  EXPECT_EQ(s["exit_reason"].as<std::string>(), "sigterm");
+  EXPECT_GT(expectCompleteControlCsv(dir / "run/control.csv", s), 100);
+  EXPECT_NO_THROW(YAML::LoadFile(dir / "run/learned_params.yaml"));
+}
+
 TEST(CliRealtime, EnforcePolicyWithoutPrivilegesExitsThree) {
   if (geteuid() != 0) GTEST_SKIP() << "needs root to drop to an unprivileged user";
   TempDir dir;
@@ -596,31 +638,86 @@ namespace armd {
 namespace {
 
 #ifdef ARMD_HAVE_COMEDI_BINARY
+// Issue 27: the operator's own command, by hand, on a machine without the DAQ: exit 3 naming
+// /dev/comedi0 at once, whatever the state of /run/armd (which only tools/armd.service
+// creates; its absence is reported after the devices), as root or not, and nothing written:
+// no log directory, no socket, no /run/armd.
 TEST(CliRig, WithoutTheHardwareTrainExitsThreeNamingTheDeviceAndWritesNothing) {
-  TempDir dir;
-  const auto t0 = std::chrono::steady_clock::now();
-  // The socket's directory /run/armd is made by tools/armd.service (RuntimeDirectory=);
-  // without it the run is refused first, by --check too (issue 18): exit 2, naming it.
-  const bool have_run_dir = exists("/run/armd");
-  if (!have_run_dir) {
-    const auto no_dir = runArmdBinary("--config config/train.yaml --check");
-    EXPECT_EQ(no_dir.exit_code, 2) << no_dir.output;
-    EXPECT_NE(no_dir.output.find("realtime.socket: directory '/run/armd' does not exist"), std::string::npos)
-        << no_dir.output;
+  if (exists("/dev/comedi0")) GTEST_SKIP() << "a DAQ is here";
+  const auto expectNoDevice = [](const test::ProcessResult& r, double seconds) {
+    EXPECT_EQ(r.exit_code, 3) << r.output;
+    EXPECT_LT(seconds, 1.0);
+    EXPECT_NE(r.output.find("/dev/comedi0: No such file or directory"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("ni_pcimio"), std::string::npos) << r.output;  // says what to check
+    EXPECT_EQ(r.output.find("realtime.socket"), std::string::npos) << r.output;
+  };
+  const bool had_run_dir = exists("/run/armd"), had_socket = exists("/run/armd/armd.sock");
+  const std::string default_log_dir = sourcePath("logs/train");  // train.yaml's run.log_dir
+  struct stat before {};
+  const bool had_log_dir = ::stat(default_log_dir.c_str(), &before) == 0;
+  for (const char* mode : {"", " --check"}) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto r = runArmdBinary(std::string("--config config/train.yaml") + mode);  // the README's command
+    expectNoDevice(r, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
-  const std::string no_socket = have_run_dir ? "" : " --set 'realtime.socket=\"\"'";
-  const auto r = runArmdBinary("--config config/train.yaml" + no_socket + " --log-dir " + dir / "run");
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  EXPECT_EQ(r.exit_code, 3) << r.output;
-  EXPECT_LT(seconds, 1.0);
-  EXPECT_NE(r.output.find("/dev/comedi0: No such file or directory"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("ni_pcimio"), std::string::npos) << r.output;  // says what to check
+  struct stat after {};
+  EXPECT_EQ(::stat(default_log_dir.c_str(), &after) == 0, had_log_dir);
+  if (had_log_dir) {
+    EXPECT_TRUE(after.st_mtim.tv_sec == before.st_mtim.tv_sec && after.st_mtim.tv_nsec == before.st_mtim.tv_nsec)
+        << "logs/train was written";
+  }
+  EXPECT_EQ(exists("/run/armd"), had_run_dir);
+  EXPECT_EQ(exists("/run/armd/armd.sock"), had_socket);
+  // The same with a log directory of the test's own, and (as root) as an unprivileged user,
+  // from a world-readable copy of the binary and the configs.
+  TempDir dir;
+  auto t0 = std::chrono::steady_clock::now();
+  expectNoDevice(runArmdBinary("--config config/train.yaml --log-dir " + dir / "run"),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   EXPECT_FALSE(exists(dir / "run"));
+  if (geteuid() == 0) {
+    ASSERT_EQ(std::system(("chmod 777 '" + dir.path() + "' && cp '" + std::string(ARMD_BINARY) + "' '" + dir.path() +
+                           "' && cp -r '" + sourcePath("config") + "' '" + dir.path() + "' && chmod -R a+rX '" +
+                           dir.path() + "'").c_str()),
+              0);
+    t0 = std::chrono::steady_clock::now();
+    const pid_t child = fork();
+    if (child == 0) {
+      if (setgid(65534) != 0 || setuid(65534) != 0) _exit(10);
+      const std::string cmd = "cd '" + dir.path() + "' && exec ./armd --config config/train.yaml > out.txt 2>&1";
+      execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    test::ProcessResult r;
+    r.exit_code = waitExit(child);
+    r.output = readFile(dir / "out.txt");
+    expectNoDevice(r, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    EXPECT_FALSE(exists(dir / "logs"));
+    EXPECT_EQ(exists("/run/armd"), had_run_dir);
+  }
   // The production binary links the real comedilib.
   const int rc = std::system(("ldd '" + std::string(ARMD_BINARY) + "' | grep -q libcomedi").c_str());
   EXPECT_EQ(rc, 0);
 }
 #endif
+
+// Issue 27: a missing socket directory, found once the devices are usable, is exit 2 with the
+// command that makes it as the unit does (the simulated arm in real time stands in for the rig).
+TEST(CliRig, AMissingSocketDirectoryIsReportedAfterTheDevicesWithTheCommandThatFixesIt) {
+  TempDir dir;
+  for (const char* mode : {" --check", ""}) {
+    const auto r = runArmdBinary("--config config/sim_realtime.yaml --set realtime.socket=" + dir / "no/armd.sock" +
+                                 " --log-dir " + dir / "run" + mode);
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find("realtime.socket: directory '" + dir / "no" + "' does not exist; create it: sudo install -d "
+                            "-m 0750 -o "),
+              std::string::npos)
+        << r.output;
+    EXPECT_NE(r.output.find(" -g armd " + dir / "no" + " (the unit's mode and group)"), std::string::npos) << r.output;
+    EXPECT_FALSE(exists(dir / "run"));
+    EXPECT_FALSE(exists(dir / "no"));
+  }
+}
 
 // Issue 17: --config repeats; --check takes the same arguments; each composition error
 // names its file (and line) and exits 2 with nothing written.
