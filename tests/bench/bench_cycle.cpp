@@ -6,6 +6,8 @@
 #include <time.h>
 
 #include <algorithm>
+#include <cmath>
+#include <random>
 #include <vector>
 
 #include "armd/core/adaptive_controller.hpp"
@@ -13,6 +15,7 @@
 #include "armd/core/arm_model.hpp"
 #include "armd/core/force_estimation.hpp"
 #include "armd/runtime/control_cycle.hpp"
+#include "armd/runtime/timing_histogram.hpp"
 #include "sim/sim_config.hpp"
 #ifdef ARMD_BENCH_MUJOCO
 #include "mujoco/mujoco_config.hpp"
@@ -141,6 +144,78 @@ void BM_CyclePlantExcluded(benchmark::State& state) {
   runCycleBenchmark(state, [](LoadedConfig&) { return std::make_unique<ReplayHal>(); });
 }
 BENCHMARK(BM_CyclePlantExcluded);
+
+// The histogram the real-time loop used before issue 27 (8617f98's, its add() as it was):
+// 100k linear uint64_t bins, 800 kB each. Kept here only as the reference for the next benchmark.
+class LinearHistogramBefore27 {
+ public:
+  LinearHistogramBefore27(double bin_us, double max_us)
+      : bin_us_(bin_us), bins_(static_cast<std::size_t>(std::ceil(max_us / bin_us)), 0) {}
+  void add(double us) noexcept {
+    ++count_;
+    if (us > max_us_seen_) max_us_seen_ = us;
+    if (!(us >= 0.0)) us = 0.0;
+    const std::size_t bin = static_cast<std::size_t>(us / bin_us_);
+    if (bin >= bins_.size()) {
+      ++overflow_;
+    } else {
+      ++bins_[bin];
+    }
+  }
+
+ private:
+  double bin_us_;
+  std::vector<std::uint64_t> bins_;
+  std::uint64_t overflow_ = 0, count_ = 0;
+  double max_us_seen_ = 0.0;
+};
+
+// The cycle with the real-time loop's timing bookkeeping (issue 27): step() and the two
+// histogram adds RealtimeLoop makes after it (wake-up latency: a VM-like log-normal
+// sequence around 31 us; compute: the previous iteration's time), timed together.
+template <typename Histogram>
+void BM_CyclePlantExcludedWithLoopHistograms(benchmark::State& state) {
+  LoadedConfig loaded = trainingConfig();
+  ReplayHal hal;
+  SpscQueue<ControlRecord> control_queue(1 << 14);
+  SpscQueue<ParamsRecord> params_queue(64);
+  ControlCycle cycle(loaded.config, hal, control_queue, params_queue);
+  std::string error;
+  cycle.configure(&error);
+  cycle.start();
+  Histogram wakeup_us(0.5, 50000.0), compute_us(0.05, 5000.0);  // as in realtime_loop.hpp
+  std::vector<double> wakeups_us(4096);
+  std::mt19937_64 rng(27);
+  std::lognormal_distribution<double> latency(std::log(31.0), 0.5);
+  for (double& us : wakeups_us) us = latency(rng);
+  Percentiles pct(2000000);
+  std::uint64_t n = 0;
+  double last_ns = 0.0;
+  for (auto _ : state) {
+    const double t0 = nowNs();
+    const CycleStatus s = cycle.step();
+    wakeup_us.add(wakeups_us[n & 4095]);
+    compute_us.add(last_ns * 1e-3);
+    last_ns = nowNs() - t0;
+    pct.add(last_ns);
+    benchmark::DoNotOptimize(s);
+    if ((++n & 1023) == 0) {  // the logger's share, outside the timed region
+      state.PauseTiming();
+      ControlRecord r;
+      while (control_queue.tryPop(r)) {
+      }
+      ParamsRecord p;
+      while (params_queue.tryPop(p)) {
+      }
+      state.ResumeTiming();
+    }
+  }
+  benchmark::DoNotOptimize(wakeup_us);
+  benchmark::DoNotOptimize(compute_us);
+  pct.publish(state);
+}
+BENCHMARK_TEMPLATE(BM_CyclePlantExcludedWithLoopHistograms, LinearHistogramBefore27);
+BENCHMARK_TEMPLATE(BM_CyclePlantExcludedWithLoopHistograms, TimingHistogram);
 
 void BM_CyclePlantIncluded(benchmark::State& state) {
   runCycleBenchmark(state, [](LoadedConfig& loaded) {
