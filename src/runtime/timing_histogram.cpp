@@ -1,7 +1,9 @@
 #include "armd/runtime/timing_histogram.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 
 namespace armd {
 
@@ -13,6 +15,43 @@ constexpr int kSummaryOctavesBelowLog = 3;  // log2(64 / 8)
 static_assert(TimingHistogram::kLinearBins == 8 << kSummaryOctavesBelowLog, "the log bins start at 64 w");
 static_assert(TimingHistogram::kBinsPerOctave % TimingHistogram::kLogBinsPerOctave == 0,
               "every summary edge is a fine edge");
+
+// The log bins' edges within an octave, 2^(j/32) for j = 0..32.
+double octaveEdge(int j) { return std::exp2(static_cast<double>(j) / TimingHistogram::kBinsPerOctave); }
+
+// add() finds the log bin without log2 (a call of 10-20 ns on the cycle's path): the top 7
+// bits of the mantissa m in [1, 2) name one of 128 cells; each cell is narrower than a bin
+// (1/128 against at least 2^(1/32) - 1 = 0.022), so it holds at most one bin edge, and one
+// compare of the mantissa's bits against it gives the bin.
+constexpr int kCellBits = 7;
+constexpr int kMantissaBits = 52;
+constexpr std::uint64_t kMantissaMask = (std::uint64_t{1} << kMantissaBits) - 1;
+static_assert((1 << kCellBits) * 0.0218 > 1.0, "one edge per cell at most: 2^(1/32) - 1 = 0.02190");
+
+struct OctaveCell {
+  int bin;                      // the bin at the cell's start, 0..31
+  std::uint64_t next_mantissa;  // the mantissa of the next bin edge, if inside the cell
+};
+
+std::uint64_t mantissaOf(double m) {
+  std::uint64_t bits;
+  std::memcpy(&bits, &m, sizeof bits);
+  return bits & kMantissaMask;
+}
+
+std::array<OctaveCell, 1 << kCellBits> makeOctaveCells() {
+  std::array<OctaveCell, 1 << kCellBits> cells{};
+  int bin = 0;
+  for (int c = 0; c < (1 << kCellBits); ++c) {
+    const double start = 1.0 + std::ldexp(c, -kCellBits), end = 1.0 + std::ldexp(c + 1, -kCellBits);
+    while (octaveEdge(bin + 1) <= start) ++bin;
+    const double next = octaveEdge(bin + 1);
+    cells[static_cast<std::size_t>(c)] = {bin, next < end ? mantissaOf(next) : ~std::uint64_t{0}};
+  }
+  return cells;
+}
+
+const std::array<OctaveCell, 1 << kCellBits> kOctaveCells = makeOctaveCells();  // at start-up, not in the cycle
 
 }  // namespace
 
@@ -33,8 +72,14 @@ int TimingHistogram::binOf(double us) const noexcept {
   if (!(us < max_us_)) return bins_used_;  // the overflow (NaN is mapped to 0 by add())
   const double linear = us / resolution_us_;
   if (linear < kLinearBins) return static_cast<int>(linear);
-  const int bin = kLinearBins + static_cast<int>(kBinsPerOctave * std::log2(linear / kLinearBins));
-  return std::min(std::max(bin, kLinearBins), bins_used_ - 1);
+  // linear / 64 = m 2^octave, m in [1, 2): its exponent and mantissa bits.
+  std::uint64_t bits;
+  std::memcpy(&bits, &linear, sizeof bits);
+  const int octave = static_cast<int>(bits >> kMantissaBits) - 1023 - 6;  // 64 = 2^6
+  const std::uint64_t mantissa = bits & kMantissaMask;
+  const OctaveCell& cell = kOctaveCells[static_cast<std::size_t>(mantissa >> (kMantissaBits - kCellBits))];
+  const int bin = kLinearBins + kBinsPerOctave * octave + cell.bin + (mantissa >= cell.next_mantissa ? 1 : 0);
+  return std::min(bin, bins_used_ - 1);
 }
 
 void TimingHistogram::add(double us) noexcept {
@@ -48,7 +93,8 @@ void TimingHistogram::add(double us) noexcept {
 double TimingHistogram::lowerEdgeUs(int bin) const {
   if (bin >= bins_used_) return max_us_;
   if (bin <= kLinearBins) return resolution_us_ * bin;
-  return resolution_us_ * kLinearBins * std::exp2(static_cast<double>(bin - kLinearBins) / kBinsPerOctave);
+  const int octave = (bin - kLinearBins) / kBinsPerOctave;
+  return resolution_us_ * std::ldexp(kLinearBins * octaveEdge((bin - kLinearBins) % kBinsPerOctave), octave);
 }
 
 double TimingHistogram::binWidthUs(double us) const {

@@ -78,6 +78,27 @@ TEST(TimingHistogram, PercentilesLieWithinOneBinOfTheExactOnesAcrossRanges) {
   for (const Case& c : cases) expectWithinOneBin(c, seed++);
 }
 
+// add() finds the log bin from the mantissa's bits and a table; it must agree with the
+// definition, bin = 64 + floor(32 log2(us / 64 w)), everywhere in the range.
+TEST(TimingHistogram, TheLogBinOfEverySampleIsTheOneLog2Gives) {
+  const double w = 0.05;
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> octaves(0.0, std::log2(5000.0 / (64 * w)));
+  int checked = 0;
+  for (int i = 0; i < 200000; ++i) {
+    const double us = 64 * w * std::exp2(octaves(rng));
+    const double bins = 32 * std::log2(us / (64 * w));
+    if (std::abs(bins - std::round(bins)) < 1e-9) continue;  // on an edge: either side is right
+    const double upper = std::min(64 * w * std::exp2((std::floor(bins) + 1) / 32), 5000.0);
+    TimingHistogram h(w, 5000.0);
+    h.add(us);
+    h.add(1e9);  // so that the median is the sample's bin's upper edge, not the max
+    ASSERT_NEAR(h.percentile(50), upper, 1e-9 * upper) << us;
+    ++checked;
+  }
+  EXPECT_GT(checked, 190000);
+}
+
 TEST(TimingHistogram, EdgesAndOddSamples) {
   TimingHistogram h(0.05, 5000.0);
   EXPECT_EQ(h.percentile(50), 0.0);  // empty
