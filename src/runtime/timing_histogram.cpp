@@ -71,15 +71,18 @@ TimingHistogram::TimingHistogram(double resolution_us, double max_us)
 int TimingHistogram::binOf(double us) const noexcept {
   if (!(us < max_us_)) return bins_used_;  // the overflow (NaN is mapped to 0 by add())
   const double linear = us / resolution_us_;
-  if (linear < kLinearBins) return static_cast<int>(linear);
-  // linear / 64 = m 2^octave, m in [1, 2): its exponent and mantissa bits.
+  // Above 64 w: linear / 64 = m 2^octave, m in [1, 2), from its exponent and mantissa bits.
+  // Both bins are computed and one is chosen without a branch (wake-ups near 64 w would
+  // mispredict it half the time).
   std::uint64_t bits;
   std::memcpy(&bits, &linear, sizeof bits);
   const int octave = static_cast<int>(bits >> kMantissaBits) - 1023 - 6;  // 64 = 2^6
   const std::uint64_t mantissa = bits & kMantissaMask;
   const OctaveCell& cell = kOctaveCells[static_cast<std::size_t>(mantissa >> (kMantissaBits - kCellBits))];
-  const int bin = kLinearBins + kBinsPerOctave * octave + cell.bin + (mantissa >= cell.next_mantissa ? 1 : 0);
-  return std::min(bin, bins_used_ - 1);
+  const int log_bin = kLinearBins + kBinsPerOctave * octave + cell.bin + (mantissa >= cell.next_mantissa ? 1 : 0);
+  const int linear_bin = static_cast<int>(linear);
+  const int in_log_bins = linear >= kLinearBins ? 1 : 0;  // a ternary of the bins compiles to a branch
+  return linear_bin + in_log_bins * (std::min(log_bin, bins_used_ - 1) - linear_bin);
 }
 
 void TimingHistogram::add(double us) noexcept {
