@@ -23,15 +23,11 @@ double octaveEdge(int j) { return std::exp2(static_cast<double>(j) / TimingHisto
 // bits of the mantissa m in [1, 2) name one of 128 cells; each cell is narrower than a bin
 // (1/128 against at least 2^(1/32) - 1 = 0.022), so it holds at most one bin edge, and one
 // compare of the mantissa's bits against it gives the bin.
-constexpr int kCellBits = 7;
-constexpr int kMantissaBits = 52;
-constexpr std::uint64_t kMantissaMask = (std::uint64_t{1} << kMantissaBits) - 1;
+using timing_histogram_detail::kCellBits;
+using timing_histogram_detail::kMantissaBits;
+using timing_histogram_detail::kMantissaMask;
+using timing_histogram_detail::OctaveCell;
 static_assert((1 << kCellBits) * 0.0218 > 1.0, "one edge per cell at most: 2^(1/32) - 1 = 0.02190");
-
-struct OctaveCell {
-  int bin;                      // the bin at the cell's start, 0..31
-  std::uint64_t next_mantissa;  // the mantissa of the next bin edge, if inside the cell
-};
 
 std::uint64_t mantissaOf(double m) {
   std::uint64_t bits;
@@ -51,12 +47,14 @@ std::array<OctaveCell, 1 << kCellBits> makeOctaveCells() {
   return cells;
 }
 
-const std::array<OctaveCell, 1 << kCellBits> kOctaveCells = makeOctaveCells();  // at start-up, not in the cycle
-
 }  // namespace
+
+// Filled at start-up (static initialisation), never in the cycle.
+const std::array<OctaveCell, 1 << kCellBits> timing_histogram_detail::kOctaveCells = makeOctaveCells();
 
 TimingHistogram::TimingHistogram(double resolution_us, double max_us)
     : resolution_us_(resolution_us),
+      bins_per_us_(1.0 / resolution_us),
       max_us_(std::min(max_us, resolution_us * kLinearBins * std::exp2(kMaxOctaves))),
       bins_used_(0) {
   const double ratio = max_us_ / resolution_us_;
@@ -66,31 +64,6 @@ TimingHistogram::TimingHistogram(double resolution_us, double max_us)
     const int log_bins = static_cast<int>(std::ceil(kBinsPerOctave * std::log2(ratio / kLinearBins)));
     bins_used_ = std::min(kMaxBins, kLinearBins + log_bins);
   }
-}
-
-int TimingHistogram::binOf(double us) const noexcept {
-  if (!(us < max_us_)) return bins_used_;  // the overflow (NaN is mapped to 0 by add())
-  const double linear = us / resolution_us_;
-  // Above 64 w: linear / 64 = m 2^octave, m in [1, 2), from its exponent and mantissa bits.
-  // Both bins are computed and one is chosen without a branch (wake-ups near 64 w would
-  // mispredict it half the time).
-  std::uint64_t bits;
-  std::memcpy(&bits, &linear, sizeof bits);
-  const int octave = static_cast<int>(bits >> kMantissaBits) - 1023 - 6;  // 64 = 2^6
-  const std::uint64_t mantissa = bits & kMantissaMask;
-  const OctaveCell& cell = kOctaveCells[static_cast<std::size_t>(mantissa >> (kMantissaBits - kCellBits))];
-  const int log_bin = kLinearBins + kBinsPerOctave * octave + cell.bin + (mantissa >= cell.next_mantissa ? 1 : 0);
-  const int linear_bin = static_cast<int>(linear);
-  const int in_log_bins = linear >= kLinearBins ? 1 : 0;  // a ternary of the bins compiles to a branch
-  return linear_bin + in_log_bins * (std::min(log_bin, bins_used_ - 1) - linear_bin);
-}
-
-void TimingHistogram::add(double us) noexcept {
-  ++count_;
-  if (us > max_us_seen_) max_us_seen_ = us;
-  if (!(us >= 0.0)) us = 0.0;
-  sum_us_ += us;
-  ++counts_[static_cast<std::size_t>(binOf(us))];
 }
 
 double TimingHistogram::lowerEdgeUs(int bin) const {

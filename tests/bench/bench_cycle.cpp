@@ -145,13 +145,14 @@ void BM_CyclePlantExcluded(benchmark::State& state) {
 }
 BENCHMARK(BM_CyclePlantExcluded);
 
-// The histogram the real-time loop used before issue 27 (8617f98's, its add() as it was):
-// 100k linear uint64_t bins, 800 kB each. Kept here only as the reference for the next benchmark.
+// The histogram the real-time loop used before issue 27 (8617f98's, its add() as it was, and
+// not inlined: it was in its own file): 100k linear uint64_t bins, 800 kB each. Kept here
+// only as the reference for the next benchmark.
 class LinearHistogramBefore27 {
  public:
   LinearHistogramBefore27(double bin_us, double max_us)
       : bin_us_(bin_us), bins_(static_cast<std::size_t>(std::ceil(max_us / bin_us)), 0) {}
-  void add(double us) noexcept {
+  __attribute__((noinline)) void add(double us) noexcept {
     ++count_;
     if (us > max_us_seen_) max_us_seen_ = us;
     if (!(us >= 0.0)) us = 0.0;

@@ -8,9 +8,21 @@
 
 #include <array>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 namespace armd {
+
+namespace timing_histogram_detail {  // add()'s table (timing_histogram.cpp says how it works)
+constexpr int kCellBits = 7;
+constexpr int kMantissaBits = 52;
+constexpr std::uint64_t kMantissaMask = (std::uint64_t{1} << kMantissaBits) - 1;
+struct OctaveCell {
+  int bin;                      // the log bin (0..31 within the octave) at the cell's start
+  std::uint64_t next_mantissa;  // the mantissa of the next bin edge, if inside the cell
+};
+extern const std::array<OctaveCell, 1 << kCellBits> kOctaveCells;
+}  // namespace timing_histogram_detail
 
 class TimingHistogram {
  public:
@@ -20,7 +32,13 @@ class TimingHistogram {
   static constexpr int kMaxBins = kLinearBins + kBinsPerOctave * kMaxOctaves;
 
   explicit TimingHistogram(double resolution_us = 0.05, double max_us = 5000.0);
-  void add(double us) noexcept;
+  void add(double us) noexcept {  // inline: the real-time loop calls it twice a cycle
+    ++count_;
+    if (us > max_us_seen_) max_us_seen_ = us;
+    if (!(us >= 0.0)) us = 0.0;
+    sum_us_ += us;
+    ++counts_[static_cast<std::size_t>(binOf(us))];
+  }
   double percentile(double p) const;  // 0..100; bin upper edge, or the max if it overflowed
   double max() const { return max_us_seen_; }
   double mean() const { return count_ == 0 ? 0.0 : sum_us_ / static_cast<double>(count_); }
@@ -40,11 +58,29 @@ class TimingHistogram {
   LogBins logBins() const;
 
  private:
-  int binOf(double us) const noexcept;  // bins_used_ for the overflow
+  int binOf(double us) const noexcept {  // bins_used_ for the overflow (NaN is mapped to 0 by add())
+    namespace d = timing_histogram_detail;
+    if (!(us < max_us_)) return bins_used_;
+    const double linear = us * bins_per_us_;  // a multiply: a division takes 13-20 cycles
+    // Above 64 w: linear / 64 = m 2^octave, m in [1, 2), from its exponent and mantissa bits.
+    // Both bins are computed and one is chosen without a branch (wake-ups near 64 w would
+    // mispredict it half the time).
+    std::uint64_t bits;
+    std::memcpy(&bits, &linear, sizeof bits);
+    const int octave = static_cast<int>(bits >> d::kMantissaBits) - 1023 - 6;  // 64 = 2^6
+    const std::uint64_t mantissa = bits & d::kMantissaMask;
+    const d::OctaveCell& cell = d::kOctaveCells[static_cast<std::size_t>(mantissa >> (d::kMantissaBits - d::kCellBits))];
+    const int log_bin = kLinearBins + kBinsPerOctave * octave + cell.bin + (mantissa >= cell.next_mantissa ? 1 : 0);
+    const int linear_bin = static_cast<int>(linear);
+    const int in_log_bins = linear >= kLinearBins ? 1 : 0;  // a ternary of the bins compiles to a branch
+    const int capped_log_bin = log_bin < bins_used_ - 1 ? log_bin : bins_used_ - 1;
+    return linear_bin + in_log_bins * (capped_log_bin - linear_bin);
+  }
   double lowerEdgeUs(int bin) const;    // bin bins_used_: max_us_
   static int summaryBinOf(int bin);
 
   double resolution_us_;
+  double bins_per_us_;  // 1 / resolution_us_
   double max_us_;
   int bins_used_;  // regular bins covering [0, max_us_)
   std::array<std::uint64_t, kMaxBins + 1> counts_{};  // + the overflow
