@@ -55,6 +55,7 @@ add_executable(armd_runtime_tests
   runtime/test_mode_machine.cpp
   runtime/test_arm_modes.cpp
   runtime/test_watch.cpp
+  runtime/test_timing_histogram.cpp
   runtime/test_telemetry.cpp
   scoring/test_cycle_scoring.cpp
 )
