@@ -67,6 +67,11 @@ if(TARGET armd_comedi_real)
 endif()
 armd_discover_tests(armd_runtime_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# The simulated plant's LuGre friction (issue 28) against the 1995 paper: armd_sim + GTest.
+add_executable(armd_sim_plant_tests sim/test_lugre_friction.cpp)
+target_link_libraries(armd_sim_plant_tests PRIVATE armd_sim GTest::gtest GTest::gtest_main)
+gtest_discover_tests(armd_sim_plant_tests DISCOVERY_TIMEOUT 60)
+
 # Counts heap allocations per thread by interposing malloc/free for this binary only.
 add_executable(armd_alloc_tests runtime/alloc_counter.cpp runtime/test_no_allocation.cpp runtime/test_realtime.cpp)
 target_link_libraries(armd_alloc_tests PRIVATE armd_app GTest::gtest GTest::gtest_main ${CMAKE_DL_LIBS})

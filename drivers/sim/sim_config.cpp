@@ -6,11 +6,31 @@ namespace armd::sim {
 
 namespace {
 
+// LuGre's keys (docs/config.md, sim.friction). sigma1 is bounded so that the model is
+// dissipative: the sufficient condition sigma1 (fs - fc) <= sigma2 fc (shared
+// reference/friction.md; the 1995 paper's sigma1 = sqrt(sigma0) example breaks it).
+void readLugre(const YamlSection& s, FrictionModel& f) {
+  // Accepted and ignored (LuGre has no tanh), so an overlay can extend a stribeck plant.
+  s.number("smoothing_velocity_rad_s", f.smoothing_velocity_rad_s, Range::positive());
+  if (!(f.coulomb_nm > 0.0)) s.fail("coulomb_nm", "model: lugre needs a positive coulomb_nm (g(v) > 0)");
+  f.static_nm = s.number("static_nm", f.coulomb_nm, Range::nonNegative());
+  if (f.static_nm < f.coulomb_nm) s.fail("static_nm", "model: lugre needs static_nm >= coulomb_nm");
+  f.stribeck_velocity_rad_s = s.number("stribeck_velocity_rad_s", f.stribeck_velocity_rad_s, Range::positive());
+  f.bristle_stiffness_nm_rad = s.number("bristle_stiffness_nm_rad", f.bristle_stiffness_nm_rad, Range::between(1.0, 1e9));
+  f.bristle_damping_nm_s_rad = s.number("bristle_damping_nm_s_rad", 0.0, Range::nonNegative());
+  const double bound = f.viscous_nm_s_rad * f.coulomb_nm / (f.static_nm - f.coulomb_nm);  // inf if fs = fc
+  if (f.static_nm > f.coulomb_nm && f.bristle_damping_nm_s_rad > bound) {
+    s.fail("bristle_damping_nm_s_rad", "must be <= viscous_nm_s_rad * coulomb_nm / (static_nm - coulomb_nm) = " +
+                                           std::to_string(bound) + " for a dissipative LuGre model");
+  }
+}
+
 FrictionModel readFriction(const YamlSection& s) {
   FrictionModel f;
-  const std::string model = s.choice("model", "smooth", {"none", "smooth", "stribeck"});
+  const std::string model = s.choice("model", "smooth", {"none", "smooth", "stribeck", "lugre"});
   f.kind = model == "none" ? FrictionModel::Kind::kNone
-         : model == "stribeck" ? FrictionModel::Kind::kStribeck : FrictionModel::Kind::kSmooth;
+         : model == "stribeck" ? FrictionModel::Kind::kStribeck
+         : model == "lugre" ? FrictionModel::Kind::kLugre : FrictionModel::Kind::kSmooth;
   f.coulomb_nm = s.number("coulomb_nm", f.coulomb_nm, Range::nonNegative());
   f.viscous_nm_s_rad = s.number("viscous_nm_s_rad", f.viscous_nm_s_rad, Range::nonNegative());
   if (f.kind == FrictionModel::Kind::kSmooth) {
@@ -21,6 +41,7 @@ FrictionModel readFriction(const YamlSection& s) {
     f.stribeck_velocity_rad_s = s.number("stribeck_velocity_rad_s", f.stribeck_velocity_rad_s, Range::positive());
     f.smoothing_velocity_rad_s = s.number("smoothing_velocity_rad_s", f.smoothing_velocity_rad_s, Range::positive());
   }
+  if (f.kind == FrictionModel::Kind::kLugre) readLugre(s, f);
   f.ripple_nm = s.number("ripple_nm", 0.0, Range::nonNegative());
   f.ripple_cycles_per_rev = s.number("ripple_cycles_per_rev", f.ripple_cycles_per_rev, Range::nonNegative());
   f.ripple_phase_rad = s.number("ripple_phase_rad", 0.0, Range::any());
