@@ -112,12 +112,14 @@ const std::set<std::string> kRigSections = {"arm",        "state_estimation", "c
 TEST(ConfigComposition, PlantsAndExperimentsRestateNothingTheControllerOrEstimatorsRead) {
   const std::vector<std::string> plants = yamlFilesIn("config/plants");
   const std::vector<std::string> experiments = yamlFilesIn("config/experiments");
-  ASSERT_EQ(plants.size(), 2u);
+  ASSERT_EQ(plants.size(), 3u);  // rig_like, rig_like_lugre (extends rig_like), mujoco
   ASSERT_GE(experiments.size(), 3u);
   for (const std::string& f : plants) {
     for (const auto& kv : fileTree(sourcePath(f))) {
       const std::string key = kv.first.Scalar();
-      EXPECT_TRUE(key == "armd_config" || key == "hal" || key == "sim" || key == "mujoco") << f << ": " << key;
+      EXPECT_TRUE(key == "armd_config" || key == "hal" || key == "sim" || key == "mujoco" || key == "extends")
+          << f << ": " << key;
+      if (key == "extends") EXPECT_EQ(kv.second.as<std::string>(), "rig_like.yaml") << f;  // a plant on a plant only
     }
   }
   for (const std::string& f : experiments) {
@@ -176,6 +178,35 @@ TEST(ConfigComposition, EveryRigConfigComposesWithTheRigLikePlantAndItsExperimen
     EXPECT_EQ(loaded.config.realtime.priority, 80);
     EXPECT_EQ(loaded.config.controller.test.kp, Vec2(320000, 210000));
   }
+}
+
+// Issue 28: plants/rig_like_lugre.yaml is rig_like.yaml (through extends) with LuGre
+// friction: the same static curve and ripple, the bristle added, nothing else changed.
+TEST(ConfigComposition, TheLugrePlantIsTheRigLikePlantWithDynamicFriction) {
+  const auto settings = [](const std::string& plant) {
+    LoadedConfig loaded;
+    loadConfig({sourcePath("config/train.yaml"), sourcePath(plant)}, {}, &loaded);
+    return sim::readSimSettings(simSection(loaded), loaded.config);
+  };
+  const sim::SimSettings base = settings("config/plants/rig_like.yaml");
+  const sim::SimSettings lugre = settings("config/plants/rig_like_lugre.yaml");
+  for (int i = 0; i < kJoints; ++i) {
+    const sim::FrictionModel& b = base.plant.friction[i];
+    const sim::FrictionModel& l = lugre.plant.friction[i];
+    EXPECT_EQ(l.kind, sim::FrictionModel::Kind::kLugre);
+    EXPECT_EQ(l.coulomb_nm, b.coulomb_nm);
+    EXPECT_EQ(l.static_nm, b.static_nm);
+    EXPECT_EQ(l.stribeck_velocity_rad_s, b.stribeck_velocity_rad_s);
+    EXPECT_EQ(l.viscous_nm_s_rad, b.viscous_nm_s_rad);
+    EXPECT_EQ(l.ripple_nm, b.ripple_nm);
+    EXPECT_EQ(l.ripple_cycles_per_rev, b.ripple_cycles_per_rev);
+    EXPECT_GE(l.bristle_stiffness_nm_rad, 1e4);
+    EXPECT_LE(l.bristle_damping_nm_s_rad * (l.static_nm - l.coulomb_nm), l.viscous_nm_s_rad * l.coulomb_nm);
+  }
+  EXPECT_EQ(lugre.plant.substeps, base.plant.substeps);
+  EXPECT_EQ(lugre.computation_delay_cycles, base.computation_delay_cycles);
+  EXPECT_EQ(lugre.plant.a_true, base.plant.a_true);
+  EXPECT_EQ(lugre.monitor_noise_std_v, base.monitor_noise_std_v);
 }
 
 // Issue 17, item 7: what the rig-like tuning added needs an explicit key on the real arm.
