@@ -71,7 +71,7 @@ armd_discover_tests(armd_runtime_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 3
 add_executable(armd_sim_plant_tests sim/test_lugre_friction.cpp)
 target_link_libraries(armd_sim_plant_tests PRIVATE armd_sim GTest::gtest GTest::gtest_main)
 gtest_discover_tests(armd_sim_plant_tests DISCOVERY_TIMEOUT 60)
-# The rig's training on plants/rig_like_lugre.yaml completes with finite scores (~45 s).
+# The rig's training on plants/rig_like_lugre.yaml completes with finite scores (9 s wall idle, 47 s at load 10).
 add_test(NAME SimPlant.RigTrainingOnLugrePlant
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sim/test_lugre_training.py $<TARGET_FILE:armd> ${PROJECT_SOURCE_DIR})
 set_tests_properties(SimPlant.RigTrainingOnLugrePlant PROPERTIES TIMEOUT 600)
