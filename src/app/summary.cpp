@@ -44,11 +44,15 @@ struct ModelScores {
   // Validation phases: the frozen model's torque against the command.
   std::vector<double> validation_pct, validation_lowpass_pct;  // unfiltered; through estimator.filter
   std::uint64_t validation_samples = 0;
+  ReversalWindowSums reversal_window[kJoints];  // within ±0.1 s of the nominal's reversals, all phases
 };
 
 double coulombLevel(const sim::FrictionModel& f) {
   return f.kind == sim::FrictionModel::Kind::kNone ? 0.0 : f.coulomb_nm;
 }
+
+// The RMS error in the reversal windows [N m]; NaN (null) without a sample in one.
+double reversalWindowRmsNm(const ReversalWindowSums& w) { return torqueRmsErrorNm(w.error_sq_sum, w.samples); }
 
 ModelScores modelScores(const RunSummaryInputs& in) {
   ModelScores s;
@@ -108,6 +112,11 @@ ModelScores modelScores(const RunSummaryInputs& in) {
       cmd_sq[i] += sc.validation_command_sq_sum[p][i];
       err_lp_sq[i] += sc.validation_error_lowpass_sq_sum[p][i];
       cmd_lp_sq[i] += sc.validation_command_lowpass_sq_sum[p][i];
+      const ReversalWindowSums& w = sc.reversal_window[p][i];
+      s.reversal_window[i].error_sq_sum += w.error_sq_sum;
+      s.reversal_window[i].command_sq_sum += w.command_sq_sum;
+      s.reversal_window[i].samples += w.samples;
+      s.reversal_window[i].reversals += w.reversals;
     }
   }
   for (int i = 0; i < kJoints; ++i) {
@@ -340,6 +349,58 @@ nlohmann::ordered_json collisionJson(const RunSummaryInputs& in) {
   return j;
 }
 
+// One joint's reversal-window figures: N m and % of the command's RMS in the windows,
+// null without a sample in a window.
+void addReversalWindowJoint(const ReversalWindowSums& w, Json* j) {
+  (*j)["torque_rms_error_nm"].push_back(reversalWindowRmsNm(w));
+  (*j)["torque_rms_error_pct"].push_back(torqueRmsErrorPct(w.error_sq_sum, w.command_sq_sum));
+  (*j)["reversals"].push_back(w.reversals);
+  (*j)["samples"].push_back(w.samples);
+}
+
+// validation.reversal_window: over all validation phases and per phase (issue 28, item 5).
+Json reversalWindowJson(const RunSummaryInputs& in, const ModelScores& scores) {
+  const CycleScores& sc = in.logs.cycleScores();
+  Json all = Json::object(), phases = Json::object();
+  all["window_s"] = ReversalWindow::kWindowS;
+  all["velocity_floor_rad_s"] = ReversalWindow::kVelocityFloorRadS;
+  for (int i = 0; i < kJoints; ++i) addReversalWindowJoint(scores.reversal_window[i], &all);
+  for (int p = 0; p < in.cfg.plan.count && p < kMaxPhases; ++p) {
+    if (sc.validation_samples[p] == 0) continue;
+    Json phase = Json::object();
+    for (int i = 0; i < kJoints; ++i) addReversalWindowJoint(sc.reversal_window[p][i], &phase);
+    phases[in.cfg.phase_names[p]] = phase;
+  }
+  all["phases"] = phases;
+  return all;
+}
+
+Json validationJson(const RunSummaryInputs& in, const ModelScores& scores) {
+  const CycleScores& sc = in.logs.cycleScores();
+  Json phases = Json::object(), phases_lowpass = Json::object();
+  for (int p = 0; p < in.cfg.plan.count && p < kMaxPhases; ++p) {
+    if (sc.validation_samples[p] == 0) continue;
+    std::vector<double> pct, pct_lp;
+    for (int i = 0; i < kJoints; ++i) {
+      pct.push_back(torqueRmsErrorPct(sc.validation_error_sq_sum[p][i], sc.validation_command_sq_sum[p][i]));
+      pct_lp.push_back(
+          torqueRmsErrorPct(sc.validation_error_lowpass_sq_sum[p][i], sc.validation_command_lowpass_sq_sum[p][i]));
+    }
+    phases[in.cfg.phase_names[p]] = pct;
+    phases_lowpass[in.cfg.phase_names[p]] = pct_lp;
+  }
+  // torque_rms_error_pct as the torques are; the low-passed figure under its own name,
+  // with its cut-off (estimator.filter): above it the command is the position loop's
+  // reply to encoder quantisation and chatter, which no model of the arm predicts.
+  return {{"torque_rms_error_pct", scores.validation_pct},
+          {"torque_rms_error_lowpass_pct", scores.validation_lowpass_pct},
+          {"lowpass_cutoff_hz", in.cfg.estimator.filter.cutoff_hz},
+          {"phases_lowpass", phases_lowpass},
+          {"phases", phases},
+          {"samples", scores.validation_samples},
+          {"reversal_window", reversalWindowJson(in, scores)}};
+}
+
 std::string summaryJson(const RunSummaryInputs& in) {
   const CycleStats& st = in.cycle.stats();
   const AdaptiveController& controller = in.cycle.controller();
@@ -388,30 +449,7 @@ std::string summaryJson(const RunSummaryInputs& in) {
                   {"positive_pct_of_coulomb", scores.hinge_positive_pct},
                   {"negative_pct_of_coulomb", scores.hinge_negative_pct}};
   }
-  if (scores.validation_samples > 0) {
-    const CycleScores& sc = in.logs.cycleScores();
-    Json phases = Json::object(), phases_lowpass = Json::object();
-    for (int p = 0; p < in.cfg.plan.count && p < kMaxPhases; ++p) {
-      if (sc.validation_samples[p] == 0) continue;
-      std::vector<double> pct, pct_lp;
-      for (int i = 0; i < kJoints; ++i) {
-        pct.push_back(torqueRmsErrorPct(sc.validation_error_sq_sum[p][i], sc.validation_command_sq_sum[p][i]));
-        pct_lp.push_back(
-            torqueRmsErrorPct(sc.validation_error_lowpass_sq_sum[p][i], sc.validation_command_lowpass_sq_sum[p][i]));
-      }
-      phases[in.cfg.phase_names[p]] = pct;
-      phases_lowpass[in.cfg.phase_names[p]] = pct_lp;
-    }
-    // torque_rms_error_pct as the torques are; the low-passed figure under its own name,
-    // with its cut-off (estimator.filter): above it the command is the position loop's
-    // reply to encoder quantisation and chatter, which no model of the arm predicts.
-    s["validation"] = {{"torque_rms_error_pct", scores.validation_pct},
-                       {"torque_rms_error_lowpass_pct", scores.validation_lowpass_pct},
-                       {"lowpass_cutoff_hz", in.cfg.estimator.filter.cutoff_hz},
-                       {"phases_lowpass", phases_lowpass},
-                       {"phases", phases},
-                       {"samples", scores.validation_samples}};
-  }
+  if (scores.validation_samples > 0) s["validation"] = validationJson(in, scores);
   std::vector<double> rms, mx;
   for (int i = 0; i < kJoints; ++i) {
     rms.push_back(st.tracking_samples ? std::sqrt(st.tracking_sq_sum[i] / st.tracking_samples) : 0.0);
@@ -488,6 +526,12 @@ void logRunResult(const RunSummaryInputs& in) {
                  "both low-passed at {:g} Hz ({} samples)",
                  scores.validation_pct[0], scores.validation_pct[1], scores.validation_lowpass_pct[0],
                  scores.validation_lowpass_pct[1], cfg.estimator.filter.cutoff_hz, scores.validation_samples);
+    const ReversalWindowSums* w = scores.reversal_window;
+    spdlog::info("validation within ±{:g} s of the nominal's reversals: {:.3f} / {:.3f} N m RMS, {:.2f} % / {:.2f} % "
+                 "of the RMS command there ({} / {} reversals)",
+                 ReversalWindow::kWindowS, reversalWindowRmsNm(w[0]), reversalWindowRmsNm(w[1]),
+                 torqueRmsErrorPct(w[0].error_sq_sum, w[0].command_sq_sum),
+                 torqueRmsErrorPct(w[1].error_sq_sum, w[1].command_sq_sum), w[0].reversals, w[1].reversals);
   }
   if (cfg.compliance.enabled) {
     const ComplianceScore c = complianceScore(in);

@@ -18,6 +18,7 @@ bool CycleScorer::configure(const Config& config, std::string* error) {
   for (int i = 0; i < kJoints; ++i) {
     error_filter_[i].configure(lowpass);
     command_filter_[i].configure(lowpass);
+    reversal_window_[i].configure(config.run.rate_hz);
   }
   if (!model_.configure(config.controller)) {
     *error = "controller settings rejected (gains must be positive, RBF lattice must fit)";
@@ -76,7 +77,9 @@ void CycleScorer::addValidation(const CycleScoreRecord& r) noexcept {
     if (restart) {
       error_filter_[i].reset(err_raw);
       command_filter_[i].reset(command);
+      reversal_window_[i].reset();
     }
+    reversal_window_[i].add(r.t_s, r.dq_nominal[i], err_raw, command, &scores_.reversal_window[p][i]);
     const double err = error_filter_[i].filter(err_raw);
     const double command_lp = command_filter_[i].filter(command);
     scores_.validation_error_sq_sum[p][i] += err_raw * err_raw;
@@ -85,6 +88,67 @@ void CycleScorer::addValidation(const CycleScoreRecord& r) noexcept {
     scores_.validation_command_lowpass_sq_sum[p][i] += command_lp * command_lp;
   }
   ++scores_.validation_samples[p];
+}
+
+void ReversalWindow::configure(double rate_hz) {
+  // Enough cycles to reach kWindowS before a reversal confirmed up to kWindowS after it.
+  ring_.assign(static_cast<std::size_t>(std::ceil(2.0 * kWindowS * rate_hz)) + 2, Sample{});
+  tolerance_s_ = 0.25 / rate_hz;
+  reset();
+}
+
+void ReversalWindow::reset() noexcept {
+  head_ = 0;
+  count_ = 0;
+  sign_ = 0;
+  direction_ = 0;
+  moving_s_ = crossing_s_ = moving_before_crossing_s_ = 0.0;
+  counted_through_s_ = window_end_s_ = -std::numeric_limits<double>::infinity();
+}
+
+// True at the cycle that confirms a reversal at crossing_s_: the nominal moves again, the
+// other way, within kWindowS of the crossing, and it moved within kWindowS before it.
+bool ReversalWindow::reversalConfirmed(double t_s, double dq) noexcept {
+  const int sign = dq > 0.0 ? 1 : (dq < 0.0 ? -1 : 0);
+  if (sign != 0 && sign != sign_) {
+    crossing_s_ = t_s;
+    moving_before_crossing_s_ = moving_s_;
+    sign_ = sign;
+  }
+  if (!(std::abs(dq) > kVelocityFloorRadS)) return false;
+  const bool reversal = direction_ != 0 && sign != direction_ && t_s - crossing_s_ <= kWindowS + tolerance_s_ &&
+                        crossing_s_ - moving_before_crossing_s_ <= kWindowS + tolerance_s_;
+  direction_ = sign;
+  moving_s_ = t_s;
+  return reversal;
+}
+
+void ReversalWindow::addSample(const Sample& s, ReversalWindowSums* sums) noexcept {
+  sums->error_sq_sum += s.error_nm * s.error_nm;
+  sums->command_sq_sum += s.command_nm * s.command_nm;
+  ++sums->samples;
+  counted_through_s_ = s.t_s;
+}
+
+void ReversalWindow::add(double t_s, double dq_nominal_rad_s, double error_nm, double command_nm,
+                         ReversalWindowSums* sums) noexcept {
+  const Sample now{t_s, error_nm, command_nm};
+  ring_[(head_ + count_) % ring_.size()] = now;
+  if (count_ < ring_.size()) {
+    ++count_;
+  } else {
+    head_ = (head_ + 1) % ring_.size();
+  }
+  if (reversalConfirmed(t_s, dq_nominal_rad_s)) {
+    ++sums->reversals;
+    window_end_s_ = crossing_s_ + kWindowS;
+    for (std::size_t k = 0; k < count_; ++k) {  // oldest first, up to this cycle
+      const Sample& s = ring_[(head_ + k) % ring_.size()];
+      if (s.t_s >= crossing_s_ - kWindowS - tolerance_s_ && s.t_s > counted_through_s_) addSample(s, sums);
+    }
+    return;
+  }
+  if (t_s <= window_end_s_ + tolerance_s_ && t_s > counted_through_s_) addSample(now, sums);
 }
 
 namespace {

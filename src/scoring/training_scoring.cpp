@@ -40,4 +40,9 @@ double torqueRmsErrorPct(double error_sq_sum, double command_sq_sum) {
   return 100.0 * std::sqrt(error_sq_sum / command_sq_sum);
 }
 
+double torqueRmsErrorNm(double error_sq_sum, std::uint64_t samples) {
+  if (samples == 0) return std::numeric_limits<double>::quiet_NaN();
+  return std::sqrt(error_sq_sum / static_cast<double>(samples));
+}
+
 }  // namespace armd

@@ -57,6 +57,7 @@ TEST(ControlCycle, StepAllocatesNothing) {
   cycle.start();
   std::uint64_t steps = 0, estimates = 0, compliance_rows = 0;
   double max_force = 0.0;
+  std::uint64_t scorer_allocations = 0;
   const std::uint64_t before = test::allocationCount();
   CycleStatus status = CycleStatus::kRunning;
   while (status == CycleStatus::kRunning) {
@@ -77,12 +78,18 @@ TEST(ControlCycle, StepAllocatesNothing) {
     ComplianceRecord c;
     while (compliance_queue.tryPop(c)) ++compliance_rows;
     CycleScoreRecord sr;
-    while (score_queue.tryPop(sr)) scorer.add(sr, score_models);
+    const std::uint64_t before_scorer = test::allocationCount();
+    {
+      test::CountingScope scope;  // the scorer too (the validation, its reversal windows)
+      while (score_queue.tryPop(sr)) scorer.add(sr, score_models);
+    }
+    scorer_allocations += test::allocationCount() - before_scorer;
   }
+  EXPECT_EQ(scorer_allocations, 0u) << "heap allocations inside CycleScorer::add()";
   EXPECT_EQ(status, CycleStatus::kFinished);
   EXPECT_GT(steps, 300000u);
   EXPECT_GT(cycle.stats().adapting_cycles, 290000u);
-  EXPECT_EQ(test::allocationCount() - before, 0u) << "heap allocations inside ControlCycle::step()";
+  EXPECT_EQ(test::allocationCount() - before - scorer_allocations, 0u) << "heap allocations inside ControlCycle::step()";
   EXPECT_EQ(control_queue.dropped(), 0u);
   EXPECT_GT(estimates, 30000u);                 // the scoring stream ran through the test phase
   EXPECT_GT(max_force, 5.0);                   // and the estimators saw the push
@@ -91,6 +98,7 @@ TEST(ControlCycle, StepAllocatesNothing) {
   EXPECT_EQ(scorer.scores().records, steps);                // every cycle reached the scorer
   EXPECT_FALSE(scorer.scores().validation_model_missing);
   EXPECT_GT(scorer.scores().validation_samples[3], 100000u);  // the validation scoring ran
+  EXPECT_GT(scorer.scores().reversal_window[3][0].reversals + scorer.scores().reversal_window[3][1].reversals, 0u);
   EXPECT_EQ(cycle.sampleDeadlines().misses(), 3u);  // the stall was seen
   // The flight recorder was written every cycle and wrapped many times.
   EXPECT_EQ(cycle.flightRecorder().total(), steps);

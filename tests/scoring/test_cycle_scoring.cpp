@@ -2,12 +2,15 @@
 // per-cycle records on the logger side.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "armd/core/arm_model.hpp"
 #include "armd/core/kinematics.hpp"
 #include "armd/runtime/config.hpp"
 #include "armd/scoring/cycle_scoring.hpp"
+#include "armd/scoring/training_scoring.hpp"
 
 namespace armd {
 namespace {
@@ -129,6 +132,140 @@ TEST(CycleScorer, DroppedRecordsNeverLeaveAStaleValidationModel) {
   EXPECT_FALSE(s.validation_model_missing);
   EXPECT_EQ(s.validation_samples[4], 2900u);
   for (int i = 0; i < kJoints; ++i) EXPECT_LT(s.validation_error_sq_sum[4][i], 1e-18 * 2900) << "scored against phase 1's model";
+}
+
+// The reversal window (issue 28 item 5), on a validation phase of 10 s at 3 kHz whose
+// nominal is q0 + A (1 − cos 2πft) per joint: joint 1 at 0.5 Hz reverses at t = 1 … 9 s
+// (9), joint 2 at 0.3 Hz at t = 5/3 … 25/3 s (5); both start at rest (not a reversal).
+// The command is the frozen model's torque plus an error of its own near each reversal
+// and a larger one elsewhere: the window RMS is the near error exactly (nothing leaks in),
+// over 601 cycles per reversal (±300 about the first cycle past the crossing).
+struct ReversalCase {
+  double amplitude_rad, frequency_hz, near_error_nm, far_error_nm;
+};
+
+double nearestReversalS(double t_s, double frequency_hz) {  // dq = A w sin(wt): zero every 1/(2f)
+  const double half_period_s = 0.5 / frequency_hz;
+  return half_period_s * std::round(t_s / half_period_s);
+}
+
+TEST(CycleScorer, ReversalWindowScoresOnlyTheErrorNearEachReversal) {
+  const Config cfg = scoringConfig();
+  ASSERT_EQ(cfg.run.rate_hz, 3000.0);
+  CycleScorer scorer;
+  std::string error;
+  ASSERT_TRUE(scorer.configure(cfg, &error)) << error;
+  SpscQueue<ParamsRecord> models(4);
+  ASSERT_TRUE(models.tryPush(modelOf(nominalParameters(), 2)));
+  AdaptiveController reference;
+  ASSERT_TRUE(reference.configure(cfg.controller));
+  reference.setAHat(nominalParameters());
+  const ReversalCase cases[kJoints] = {{0.3, 0.5, 0.7, 5.0}, {0.2, 0.3, -0.4, 3.0}};
+  const double kTwoPi = 6.283185307179586;
+  const double margin_s = ReversalWindow::kWindowS + 2.0 / 3000.0;  // the crossing lies between two cycles
+  double command_sq_in_windows[kJoints] = {0, 0};
+  int last_sign[kJoints] = {0, 0}, reversal_cycle[kJoints] = {-1000000, -1000000};
+  std::vector<double> commands[kJoints];
+  const int n = 30000;
+  for (int k = 0; k < n; ++k) {
+    const double t = k / 3000.0;
+    CycleScoreRecord r = emptyRecord(t);
+    r.validation_phase = 2;
+    DesiredState d;
+    for (int i = 0; i < kJoints; ++i) {
+      const double w = kTwoPi * cases[i].frequency_hz, a = cases[i].amplitude_rad;
+      d.q[i] = (i == 0 ? -1.1 : -3.1) + a * (1.0 - std::cos(w * t));
+      d.dq[i] = a * w * std::sin(w * t);
+      d.ddq[i] = a * w * w * std::cos(w * t);
+    }
+    const Vec2 model_nm = reference.modelTorque(d);
+    for (int i = 0; i < kJoints; ++i) {
+      const bool near = std::abs(t - nearestReversalS(t, cases[i].frequency_hz)) <= margin_s && t > 0.5;
+      r.q_nominal[i] = d.q[i];
+      r.dq_nominal[i] = d.dq[i];
+      r.ddq_nominal[i] = d.ddq[i];
+      r.tau_cmd_nm[i] = model_nm[i] + (near ? cases[i].near_error_nm : cases[i].far_error_nm);
+      commands[i].push_back(r.tau_cmd_nm[i]);
+      const int sign = d.dq[i] > 0.0 ? 1 : (d.dq[i] < 0.0 ? -1 : 0);
+      if (sign != 0 && last_sign[i] != 0 && sign != last_sign[i]) {  // the first cycle past a crossing
+        for (int j = std::max(k - 300, reversal_cycle[i] + 301); j < k; ++j) {
+          command_sq_in_windows[i] += commands[i][j] * commands[i][j];
+        }
+        reversal_cycle[i] = k;
+      }
+      if (k - reversal_cycle[i] <= 300) command_sq_in_windows[i] += r.tau_cmd_nm[i] * r.tau_cmd_nm[i];
+      if (sign != 0) last_sign[i] = sign;
+    }
+    scorer.add(r, models);
+  }
+  const std::uint64_t expected_reversals[kJoints] = {9, 5};
+  for (int i = 0; i < kJoints; ++i) {
+    const ReversalWindowSums& w = scorer.scores().reversal_window[2][i];
+    EXPECT_EQ(w.reversals, expected_reversals[i]) << "joint " << i + 1;
+    EXPECT_EQ(w.samples, 601u * expected_reversals[i]) << "joint " << i + 1;
+    EXPECT_NEAR(torqueRmsErrorNm(w.error_sq_sum, w.samples), std::abs(cases[i].near_error_nm), 1e-9) << "joint " << i + 1;
+    EXPECT_NEAR(w.command_sq_sum, command_sq_in_windows[i], 1e-9 * command_sq_in_windows[i]) << "joint " << i + 1;
+    EXPECT_NEAR(torqueRmsErrorPct(w.error_sq_sum, w.command_sq_sum),
+                100.0 * std::abs(cases[i].near_error_nm) * std::sqrt(w.samples / command_sq_in_windows[i]), 1e-6);
+    EXPECT_EQ(scorer.scores().reversal_window[1][i].samples, 0u);
+  }
+}
+
+// No reversal, so no window: joint 1 a half period from rest to rest (the last cycle's
+// velocity flipped to −1e-17, as rounding may leave it), joint 2 a move, a rest of 0.5 s
+// (longer than the window: a stop and a start) and a move back. The RMS is unknown (NaN,
+// null in summary.json), never 0.
+TEST(CycleScorer, APhaseWithoutReversalsHasNoWindowAndNoRms) {
+  const Config cfg = scoringConfig();
+  CycleScorer scorer;
+  std::string error;
+  ASSERT_TRUE(scorer.configure(cfg, &error)) << error;
+  SpscQueue<ParamsRecord> models(4);
+  ASSERT_TRUE(models.tryPush(modelOf(nominalParameters(), 1)));
+  const double kTwoPi = 6.283185307179586;
+  const int n = 6001;  // 0 … 2 s
+  for (int k = 0; k < n; ++k) {
+    const double t = k / 3000.0;
+    CycleScoreRecord r = emptyRecord(t);
+    r.validation_phase = 1;
+    r.dq_nominal[0] = k == n - 1 ? -1e-17 : 0.2 * kTwoPi * 0.25 * std::sin(kTwoPi * 0.25 * t);  // zero at t = 2 s
+    r.ddq_nominal[0] = 0.2 * kTwoPi * kTwoPi * 0.0625 * std::cos(kTwoPi * 0.25 * t);
+    r.dq_nominal[1] = t < 0.7 ? 0.05 : (t < 1.2 ? 0.0 : -0.05);
+    r.q_nominal[1] = -3.1;
+    r.tau_cmd_nm[0] = r.tau_cmd_nm[1] = 1.0;
+    scorer.add(r, models);
+  }
+  for (int i = 0; i < kJoints; ++i) {
+    const ReversalWindowSums& w = scorer.scores().reversal_window[1][i];
+    EXPECT_EQ(w.reversals, 0u) << "joint " << i + 1;
+    EXPECT_EQ(w.samples, 0u) << "joint " << i + 1;
+    EXPECT_TRUE(std::isnan(torqueRmsErrorNm(w.error_sq_sum, w.samples))) << "joint " << i + 1;
+    EXPECT_TRUE(std::isnan(torqueRmsErrorPct(w.error_sq_sum, w.command_sq_sum))) << "joint " << i + 1;
+  }
+  EXPECT_EQ(scorer.scores().validation_samples[1], static_cast<std::uint64_t>(n));  // the phase itself was scored
+}
+
+// A rest shorter than the window between two motions the other way is a reversal, at the
+// first cycle past it; the window's samples are each summed once.
+TEST(CycleScorer, AShortRestBetweenOppositeMotionsIsAReversal) {
+  const Config cfg = scoringConfig();
+  CycleScorer scorer;
+  std::string error;
+  ASSERT_TRUE(scorer.configure(cfg, &error)) << error;
+  SpscQueue<ParamsRecord> models(4);
+  ASSERT_TRUE(models.tryPush(modelOf(nominalParameters(), 1)));
+  for (int k = 0; k < 6000; ++k) {  // +0.05 rad/s to 1.0 s, rest 0.06 s, then −0.05 rad/s
+    const double t = k / 3000.0;
+    CycleScoreRecord r = emptyRecord(t);
+    r.validation_phase = 1;
+    r.dq_nominal[0] = k < 3000 ? 0.05 : (k < 3180 ? 0.0 : -0.05);
+    r.q_nominal[1] = -3.1;
+    scorer.add(r, models);
+  }
+  const ReversalWindowSums& w = scorer.scores().reversal_window[1][0];
+  EXPECT_EQ(w.reversals, 1u);
+  EXPECT_EQ(w.samples, 601u);  // cycles 2880 … 3480 about the crossing at cycle 3180
+  EXPECT_EQ(scorer.scores().reversal_window[1][1].reversals, 0u);
 }
 
 // The true contact: its onset is the first cycle above 1 mN, an event's latency is

@@ -5,6 +5,7 @@
 // divided by km_ratio_i. Non-real-time (the summary).
 #pragma once
 
+#include <cstdint>
 #include <functional>
 
 #include "armd/core/adaptive_controller.hpp"
@@ -33,5 +34,7 @@ FrictionBandScore frictionErrorOutsideBand(const AdaptiveController& c, int join
 // 100 sqrt(sum err^2 / sum command^2): the RMS prediction error as % of the RMS command.
 // NaN without samples or with a zero command.
 double torqueRmsErrorPct(double error_sq_sum, double command_sq_sum);
+// sqrt(sum err^2 / samples) [N m]; NaN without samples (null in summary.json, never 0).
+double torqueRmsErrorNm(double error_sq_sum, std::uint64_t samples);
 
 }  // namespace armd
