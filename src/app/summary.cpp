@@ -401,6 +401,24 @@ Json validationJson(const RunSummaryInputs& in, const ModelScores& scores) {
           {"reversal_window", reversalWindowJson(in, scores)}};
 }
 
+// The scores in the controller's units, where the plant's truth is known (simulation).
+void addControllerUnitsScores(const RunSummaryInputs& in, const ModelScores& scores, Json* out) {
+  Json& s = *out;
+  s["a_true_controller_units"] = toVector(scores.a_controller_units);
+  s["a_error_controller_units_pct"] = scores.a_controller_units_error_pct;
+  Json sig = Json::object();
+  for (int k : in.cfg.excitation.significant) sig["a" + std::to_string(k + 1)] = scores.a_controller_units_error_pct[k];
+  s["significant_error_controller_units_pct"] = sig;
+  s["friction_outside_stiction_band"] = {{"band_rad_s", scores.stiction_band_rad_s},
+                                         {"error_pct_of_peak", scores.friction_outside_band_pct},
+                                         {"peak_nm", scores.friction_outside_band_peak_nm}};
+  s["hinge"] = {{"positive_nm", scores.hinge_positive_nm},
+                {"negative_nm", scores.hinge_negative_nm},
+                {"coulomb_controller_units_nm", scores.coulomb_nm},
+                {"positive_pct_of_coulomb", scores.hinge_positive_pct},
+                {"negative_pct_of_coulomb", scores.hinge_negative_pct}};
+}
+
 std::string summaryJson(const RunSummaryInputs& in) {
   const CycleStats& st = in.cycle.stats();
   const AdaptiveController& controller = in.cycle.controller();
@@ -434,21 +452,7 @@ std::string summaryJson(const RunSummaryInputs& in) {
                                           {"error_pct_of_peak", scores.friction_outside_dry_band_pct}};
   s["friction_velocity_range_rad_s"] = {{"joint1", {scores.velocity_lo[0], scores.velocity_hi[0]}},
                                         {"joint2", {scores.velocity_lo[1], scores.velocity_hi[1]}}};
-  if (in.truth) {
-    s["a_true_controller_units"] = toVector(scores.a_controller_units);
-    s["a_error_controller_units_pct"] = scores.a_controller_units_error_pct;
-    Json sig = Json::object();
-    for (int k : in.cfg.excitation.significant) sig["a" + std::to_string(k + 1)] = scores.a_controller_units_error_pct[k];
-    s["significant_error_controller_units_pct"] = sig;
-    s["friction_outside_stiction_band"] = {{"band_rad_s", scores.stiction_band_rad_s},
-                                           {"error_pct_of_peak", scores.friction_outside_band_pct},
-                                           {"peak_nm", scores.friction_outside_band_peak_nm}};
-    s["hinge"] = {{"positive_nm", scores.hinge_positive_nm},
-                  {"negative_nm", scores.hinge_negative_nm},
-                  {"coulomb_controller_units_nm", scores.coulomb_nm},
-                  {"positive_pct_of_coulomb", scores.hinge_positive_pct},
-                  {"negative_pct_of_coulomb", scores.hinge_negative_pct}};
-  }
+  if (in.truth) addControllerUnitsScores(in, scores, &s);
   if (scores.validation_samples > 0) s["validation"] = validationJson(in, scores);
   std::vector<double> rms, mx;
   for (int i = 0; i < kJoints; ++i) {

@@ -203,7 +203,8 @@ TEST(CycleScorer, ReversalWindowScoresOnlyTheErrorNearEachReversal) {
     const ReversalWindowSums& w = scorer.scores().reversal_window[2][i];
     EXPECT_EQ(w.reversals, expected_reversals[i]) << "joint " << i + 1;
     EXPECT_EQ(w.samples, 601u * expected_reversals[i]) << "joint " << i + 1;
-    EXPECT_NEAR(torqueRmsErrorNm(w.error_sq_sum, w.samples), std::abs(cases[i].near_error_nm), 1e-9) << "joint " << i + 1;
+    const double rms_nm = torqueRmsErrorNm(w.error_sq_sum, w.samples);
+    EXPECT_NEAR(rms_nm, std::abs(cases[i].near_error_nm), 1e-9) << "joint " << i + 1;
     EXPECT_NEAR(w.command_sq_sum, command_sq_in_windows[i], 1e-9 * command_sq_in_windows[i]) << "joint " << i + 1;
     EXPECT_NEAR(torqueRmsErrorPct(w.error_sq_sum, w.command_sq_sum),
                 100.0 * std::abs(cases[i].near_error_nm) * std::sqrt(w.samples / command_sq_in_windows[i]), 1e-6);

@@ -56,14 +56,14 @@ class ReversalWindow {
 
   std::vector<Sample> ring_;  // the last ring_.size() cycles, oldest at head_ once full
   std::size_t head_ = 0, count_ = 0;
-  double tolerance_s_ = 0.0;  // a quarter cycle: cycle times compared with window edges
-  int sign_ = 0;              // sign of the last nonzero dq_nominal
-  int direction_ = 0;         // sign of the last |dq_nominal| > kVelocityFloorRadS (0: none yet)
-  double moving_s_ = 0.0;            // time of that cycle
-  double crossing_s_ = 0.0;          // first cycle of the current sign
+  double tolerance_s_ = 0.0;               // a quarter cycle: cycle times compared with window edges
+  int sign_ = 0;                           // sign of the last nonzero dq_nominal
+  int direction_ = 0;                      // sign of the last |dq_nominal| > kVelocityFloorRadS (0: none yet)
+  double moving_s_ = 0.0;                  // time of that cycle
+  double crossing_s_ = 0.0;                // first cycle of the current sign
   double moving_before_crossing_s_ = 0.0;  // moving_s_ when that sign began
-  double counted_through_s_ = 0.0;   // the last cycle summed (never twice)
-  double window_end_s_ = 0.0;        // cycles up to this time are inside the current window
+  double counted_through_s_ = 0.0;         // the last cycle summed (never twice)
+  double window_end_s_ = 0.0;              // cycles up to this time are inside the current window
 };
 
 struct CycleScores {
@@ -75,7 +75,8 @@ struct CycleScores {
   double validation_error_lowpass_sq_sum[kMaxPhases][kJoints] = {};
   double validation_command_lowpass_sq_sum[kMaxPhases][kJoints] = {};
   std::uint64_t validation_samples[kMaxPhases] = {};
-  ReversalWindowSums reversal_window[kMaxPhases][kJoints] = {};  // within ±0.1 s of each reversal
+  // The unfiltered sums within ±0.1 s of each reversal of the nominal (ReversalWindow).
+  ReversalWindowSums reversal_window[kMaxPhases][kJoints] = {};
   bool validation_model_missing = false;  // a model the queue dropped: validation not scored
   // The true contact (where the plant knows its external force).
   double true_force_peak_n = 0.0;
