@@ -5,7 +5,6 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
-
 namespace armd {
 
 namespace {
@@ -57,7 +56,6 @@ std::string statusJson(const Config& cfg, const LiveStatus& live) {
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
-
 std::string handleOperatorCommand(const std::string& line, const Config& cfg, const SendCommand& send,
                                   const LiveStatus& live) {
   static const char* kHelp = "commands: status watch hold retrain estimate save-params recover stop";
@@ -73,7 +71,8 @@ std::string handleOperatorCommand(const std::string& line, const Config& cfg, co
   }
   if (c == OperatorCommand::kNone) return "error: unknown command '" + line + "'; " + kHelp;
   const std::optional<CommandReply> reply = send(c);
-  if (!reply) return "error: " + line + ": no verdict from the control thread in time (busy, or the run is ending); see status";
+  if (!reply)
+    return "error: " + line + ": no verdict from the control thread in time (busy, or the run is ending); see status";
   const std::string mode = armModeName(reply->mode);
   if (!reply->admitted) return "error: " + line + ": " + reply->reason + " (mode " + mode + ")";
   return "ok " + line + ": " + reply->reason + " (mode " + mode + ")";

@@ -202,8 +202,8 @@ RunOutcome RealtimeRun::run(const std::string& log_dir) {
         const bool save = line == "save-params";
         if (save && !logs_.tryRequestSave()) return std::string("error: busy, the previous save-params is not written yet; try again");
         live.save = saveReport(logs_);
-        std::string reply =
-            handleOperatorCommand(line, cfg_, [this](OperatorCommand c) { return sendCommand(c); }, live);
+        std::string reply = handleOperatorCommand(
+            line, cfg_, [this](OperatorCommand c) { return sendCommand(c); }, live);
         if (save && reply.rfind("ok", 0) != 0) logs_.cancelSaveRequest();
         if (save && reply.rfind("ok", 0) == 0) reply = awaitSave(logs_, logs_.saveRequests());
         return reply;

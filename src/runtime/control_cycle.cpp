@@ -24,7 +24,10 @@ Vec2 ditherCapNm(const ArmSettings& arm) {
 
 ControlCycle::ControlCycle(const Config& config, Hal& hal, SpscQueue<ControlRecord>& control_log,
                            SpscQueue<ParamsRecord>& params_log)
-    : config_(config), hal_(hal), control_log_(control_log), params_log_(params_log),
+    : config_(config),
+      hal_(hal),
+      control_log_(control_log),
+      params_log_(params_log),
       adaptive_law_(controller_),
       comply_law_(controller_, config.collision.comply_damping_nm_s_rad),
       dither_(controller_, ditherCapNm(config.arm)),
@@ -542,7 +545,8 @@ void ControlCycle::recordCycle(const CycleFrame& f) noexcept {
       score_.tau_cmd_nm[i] = out.torque_nm[i];
     }
   }
-  if (stats_.cycles % log_every_ == 0) record(f.reference.desired, f.traj.desired, out, f.volts, state_.tau_measured_nm, f.reference.adapt);
+  if (stats_.cycles % log_every_ == 0)
+    record(f.reference.desired, f.traj.desired, out, f.volts, state_.tau_measured_nm, f.reference.adapt);
   if (stats_.cycles % params_every_ == 0) recordParams();
 }
 
@@ -558,12 +562,13 @@ bool ControlCycle::estimateForce(const CycleFrame& f, const DesiredState& desire
   if (!est.enabled) return true;
 
   const LearnedModel model{&controller_};
-  tau_residual_ = residual_.update(model, state_.angles, state_.joints.dq, state_.ddq_raw, state_.tau_measured_nm, desired.dq,
-                                  desired.ddq);
+  tau_residual_ = residual_.update(model, state_.angles, state_.joints.dq, state_.ddq_raw, state_.tau_measured_nm,
+                                   desired.dq, desired.ddq);
   for (int i = 0; i < kJoints; ++i) {
     if (residual_.released(i)) momentum_.releaseHold(i);  // a real force arrived in the reversal window
   }
-  tau_momentum_ = momentum_.update(model, state_.angles, state_.joints.dq, state_.tau_measured_nm, state_.joints.dt_s, desired.dq, desired.ddq);
+  tau_momentum_ = momentum_.update(model, state_.angles, state_.joints.dq, state_.tau_measured_nm, state_.joints.dt_s,
+                                   desired.dq, desired.ddq);
   auto pick = [&](EstimatorKind kind) { return kind == EstimatorKind::kResidual ? tau_residual_ : tau_momentum_; };
   stages_main_ = post_main_.update(pick(est.main), desired.dq, j);
   state_.f_main_n = stages_main_.force_n;
@@ -588,9 +593,11 @@ bool ControlCycle::detectCollision(const CycleFrame& f, const DesiredState& nomi
 
   // The detection path: its own observer, never held, and its force by (3-5).
   const LearnedModel model{&controller_};
-  tau_detect_ = detect_observer_.update(model, state_.angles, state_.joints.dq, state_.tau_measured_nm, state_.joints.dt_s, nominal.dq, nominal.ddq);
+  tau_detect_ = detect_observer_.update(model, state_.angles, state_.joints.dq, state_.tau_measured_nm,
+                                        state_.joints.dt_s, nominal.dq, nominal.ddq);
   const EstimatorSettings& est = config_.estimator;
-  f_detect_ = transposePseudoInverse(state_.jacobian, est.post.pinv_min_singular_m, est.post.pinv_damping_m).value * tau_detect_;
+  f_detect_ = transposePseudoInverse(state_.jacobian, est.post.pinv_min_singular_m, est.post.pinv_damping_m).value *
+              tau_detect_;
   const CollisionUpdate u = collision_.update(t_s_, tau_detect_, f_detect_, nominal.dq, nominal.ddq);
 
   if (collision_.armed() && u.level == ContactLevel::kNone && !collision_.eventOpen()) {  // the headroom
@@ -680,9 +687,9 @@ void ControlCycle::react(CollisionReaction reaction) noexcept {
 void ControlCycle::checkComplyBounds() noexcept {
   const CollisionConfig& cc = config_.collision;
   const double drift_rad = (state_.joints.q - comply_start_q_).cwiseAbs().maxCoeff();
-  const char* why = drift_rad > cc.comply_max_drift_rad ? "collision.comply.max_drift_rad"
+  const char* why = drift_rad > cc.comply_max_drift_rad             ? "collision.comply.max_drift_rad"
                     : t_s_ - comply_start_s_ > cc.comply_max_time_s ? "collision.comply.max_time_s"
-                                                                     : nullptr;
+                                                                    : nullptr;
   if (why == nullptr) return;
   modes_.complyLimit(why);
   stats_.comply_end_reason = why;

@@ -6,9 +6,7 @@ namespace {
 
 bool isPlan(ArmMode m) { return m == ArmMode::kPlanTrain || m == ArmMode::kPlanTest || m == ArmMode::kPlanMoveTo; }
 
-bool isReaction(ArmMode m) {
-  return m == ArmMode::kStopping || m == ArmMode::kRetreating || m == ArmMode::kComplying;
-}
+bool isReaction(ArmMode m) { return m == ArmMode::kStopping || m == ArmMode::kRetreating || m == ArmMode::kComplying; }
 
 CommandVerdict admit(ModeAction action, ArmMode next, const char* what) { return {true, action, next, what}; }
 CommandVerdict refuse(ArmMode now, const char* why) { return {false, ModeAction::kNone, now, why}; }
@@ -98,46 +96,74 @@ CommandVerdict decideRecover(ArmMode m) {
 
 const char* armModeName(ArmMode mode) {
   switch (mode) {
-    case ArmMode::kStarting: return "starting";
-    case ArmMode::kPlanTrain: return "plan_train";
-    case ArmMode::kPlanTest: return "plan_test";
-    case ArmMode::kPlanMoveTo: return "plan_move_to";
-    case ArmMode::kHold: return "hold";
-    case ArmMode::kRetrain: return "retrain";
-    case ArmMode::kEstimate: return "estimate";
-    case ArmMode::kStopping: return "stopping";
-    case ArmMode::kRetreating: return "retreating";
-    case ArmMode::kComplying: return "complying";
-    case ArmMode::kLatched: return "latched";
-    case ArmMode::kRecovering: return "recovering";
-    case ArmMode::kStopped: return "stopped";
-    case ArmMode::kFault: return "fault";
+    case ArmMode::kStarting:
+      return "starting";
+    case ArmMode::kPlanTrain:
+      return "plan_train";
+    case ArmMode::kPlanTest:
+      return "plan_test";
+    case ArmMode::kPlanMoveTo:
+      return "plan_move_to";
+    case ArmMode::kHold:
+      return "hold";
+    case ArmMode::kRetrain:
+      return "retrain";
+    case ArmMode::kEstimate:
+      return "estimate";
+    case ArmMode::kStopping:
+      return "stopping";
+    case ArmMode::kRetreating:
+      return "retreating";
+    case ArmMode::kComplying:
+      return "complying";
+    case ArmMode::kLatched:
+      return "latched";
+    case ArmMode::kRecovering:
+      return "recovering";
+    case ArmMode::kStopped:
+      return "stopped";
+    case ArmMode::kFault:
+      return "fault";
   }
   return "unknown";
 }
 
 const char* operatorCommandName(OperatorCommand command) {
   switch (command) {
-    case OperatorCommand::kHold: return "hold";
-    case OperatorCommand::kRetrain: return "retrain";
-    case OperatorCommand::kEstimate: return "estimate";
-    case OperatorCommand::kSaveParams: return "save-params";
-    case OperatorCommand::kStop: return "stop";
-    case OperatorCommand::kRecover: return "recover";
-    case OperatorCommand::kNone: break;
+    case OperatorCommand::kHold:
+      return "hold";
+    case OperatorCommand::kRetrain:
+      return "retrain";
+    case OperatorCommand::kEstimate:
+      return "estimate";
+    case OperatorCommand::kSaveParams:
+      return "save-params";
+    case OperatorCommand::kStop:
+      return "stop";
+    case OperatorCommand::kRecover:
+      return "recover";
+    case OperatorCommand::kNone:
+      break;
   }
   return "none";
 }
 
 CommandVerdict ModeMachine::decide(ArmMode mode, OperatorCommand command, const CommandContext& context) noexcept {
   switch (command) {
-    case OperatorCommand::kHold: return decideHold(mode);
-    case OperatorCommand::kRetrain: return decideRetrain(mode, context);
-    case OperatorCommand::kEstimate: return decideEstimate(mode);
-    case OperatorCommand::kSaveParams: return decideSaveParams(mode);
-    case OperatorCommand::kStop: return decideStop(mode);
-    case OperatorCommand::kRecover: return decideRecover(mode);
-    case OperatorCommand::kNone: break;
+    case OperatorCommand::kHold:
+      return decideHold(mode);
+    case OperatorCommand::kRetrain:
+      return decideRetrain(mode, context);
+    case OperatorCommand::kEstimate:
+      return decideEstimate(mode);
+    case OperatorCommand::kSaveParams:
+      return decideSaveParams(mode);
+    case OperatorCommand::kStop:
+      return decideStop(mode);
+    case OperatorCommand::kRecover:
+      return decideRecover(mode);
+    case OperatorCommand::kNone:
+      break;
   }
   return refuse(mode, "unknown command");
 }

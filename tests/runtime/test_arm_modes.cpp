@@ -55,8 +55,8 @@ TEST(ArmModes, CommandsDuringAReflexLeaveItAlone) {
     ASSERT_EQ(pressed.runUntil(612.02), CycleStatus::kRunning);  // detected at 612.008 s
     const ArmMode moving = std::string(reaction) == "retreat" ? ArmMode::kRetreating : ArmMode::kStopping;
     ASSERT_EQ(pressed.cycle->mode(), moving) << reaction;
-    for (OperatorCommand c : {OperatorCommand::kHold, OperatorCommand::kRetrain, OperatorCommand::kEstimate,
-                              OperatorCommand::kRecover}) {
+    for (OperatorCommand c :
+         {OperatorCommand::kHold, OperatorCommand::kRetrain, OperatorCommand::kEstimate, OperatorCommand::kRecover}) {
       const CommandVerdict v = pressed.cycle->applyCommand(c);
       EXPECT_FALSE(v.admitted) << reaction << " x " << operatorCommandName(c);
       EXPECT_NE(std::string(v.reason).find("moving the arm"), std::string::npos) << v.reason;
@@ -99,7 +99,7 @@ TEST(ArmModes, ComplyStopsAtItsDriftBoundWhenTheModelSinks) {
     const Vec2 start = free_fall->q();
     const CycleStatus end = free_fall->runUntil(622.0);
     const double drift = (free_fall->q() - start).cwiseAbs().maxCoeff();
-    EXPECT_TRUE(end == CycleStatus::kSafetyStop || drift > 0.3) << "drift " << drift;
+    EXPECT_TRUE(end == CycleStatus::kSafetyStop || drift > 0.3) << "drift " << drift;  // 0.504 rad in 10 s
   }
   auto rig = sinking({"collision.reaction=comply", "collision.comply.max_drift_rad=0.1"});
   ASSERT_EQ(rig->runUntil(612.02), CycleStatus::kRunning);
@@ -110,10 +110,10 @@ TEST(ArmModes, ComplyStopsAtItsDriftBoundWhenTheModelSinks) {
   EXPECT_EQ(rig->cycle->mode(), ArmMode::kLatched);
   const double drift = (rig->q() - start).cwiseAbs().maxCoeff();
   EXPECT_GT(drift, 0.1);
-  EXPECT_LT(drift, 0.13) << "braked at 2 rad/s^2 from a slow sink";
+  EXPECT_LT(drift, 0.13) << "braked at 2 rad/s^2";  // 0.128 rad: the bound at 612.33 s, then the brake
   const Vec2 held = rig->q();
   ASSERT_EQ(rig->runUntil(624.0), CycleStatus::kRunning);
-  EXPECT_LT((rig->q() - held).cwiseAbs().maxCoeff(), 2e-3) << "held under position control";
+  EXPECT_LT((rig->q() - held).cwiseAbs().maxCoeff(), 2e-3) << "held under position control";  // 1 urad
   EXPECT_TRUE(rig->cycle->applyCommand(OperatorCommand::kRecover).admitted);
 }
 
@@ -124,7 +124,7 @@ TEST(ArmModes, ComplyStopsAtItsTimeBound) {
   const double began_s = rig.cycle->stats().collision_events[rig.cycle->stats().collision_event_count - 1].t_s;
   ASSERT_EQ(rig.runUntil(616.0), CycleStatus::kRunning);
   EXPECT_STREQ(rig.cycle->stats().comply_end_reason, "collision.comply.max_time_s");
-  EXPECT_NEAR(rig.cycle->stats().comply_end_t_s - began_s, 2.0, 1e-3);
+  EXPECT_NEAR(rig.cycle->stats().comply_end_t_s - began_s, 2.0, 1e-3);  // 2.0003 s
   EXPECT_EQ(rig.cycle->mode(), ArmMode::kLatched);
 }
 

@@ -10,9 +10,9 @@
 namespace armd {
 namespace {
 
-constexpr OperatorCommand kCommands[] = {OperatorCommand::kHold,       OperatorCommand::kRetrain,
-                                         OperatorCommand::kEstimate,   OperatorCommand::kSaveParams,
-                                         OperatorCommand::kStop,       OperatorCommand::kRecover};
+constexpr OperatorCommand kCommands[] = {OperatorCommand::kHold,     OperatorCommand::kRetrain,
+                                         OperatorCommand::kEstimate, OperatorCommand::kSaveParams,
+                                         OperatorCommand::kStop,     OperatorCommand::kRecover};
 
 // The table, one row per mode, one letter per command in kCommands' order:
 // A admitted, R refused.
@@ -21,10 +21,10 @@ struct Row {
   const char* verdicts;  // hold retrain estimate save-params stop recover
 };
 constexpr Row kTable[] = {
-    {ArmMode::kStarting, "RRRRAR"},   {ArmMode::kPlanTrain, "AAAAAR"},  {ArmMode::kPlanTest, "AAAAAR"},
-    {ArmMode::kPlanMoveTo, "AAAAAR"}, {ArmMode::kHold, "RARAAR"},       {ArmMode::kRetrain, "AAAAAR"},
-    {ArmMode::kEstimate, "AARAAR"},   {ArmMode::kStopping, "RRRAAR"},   {ArmMode::kRetreating, "RRRAAR"},
-    {ArmMode::kComplying, "RRRAAA"},  {ArmMode::kLatched, "RRRAAA"},    {ArmMode::kRecovering, "RRRAAR"},
+    {ArmMode::kStarting, "RRRRAR"},   {ArmMode::kPlanTrain, "AAAAAR"}, {ArmMode::kPlanTest, "AAAAAR"},
+    {ArmMode::kPlanMoveTo, "AAAAAR"}, {ArmMode::kHold, "RARAAR"},      {ArmMode::kRetrain, "AAAAAR"},
+    {ArmMode::kEstimate, "AARAAR"},   {ArmMode::kStopping, "RRRAAR"},  {ArmMode::kRetreating, "RRRAAR"},
+    {ArmMode::kComplying, "RRRAAA"},  {ArmMode::kLatched, "RRRAAA"},   {ArmMode::kRecovering, "RRRAAR"},
     {ArmMode::kStopped, "RRRRAR"},    {ArmMode::kFault, "RRRRAR"},
 };
 static_assert(sizeof(kTable) / sizeof(kTable[0]) == kArmModes);
@@ -52,8 +52,8 @@ TEST(ModeMachine, EveryModeAndCommandIsAdmittedOrRefusedAsTheTableSays) {
 
 TEST(ModeMachine, AdmittedCommandsLeadWhereTheTableSays) {
   const auto next = [](ArmMode m, OperatorCommand c) { return ModeMachine::decide(m, c, canRetrain()).next; };
-  for (ArmMode m : {ArmMode::kPlanTrain, ArmMode::kPlanTest, ArmMode::kPlanMoveTo, ArmMode::kRetrain,
-                    ArmMode::kEstimate}) {
+  for (ArmMode m :
+       {ArmMode::kPlanTrain, ArmMode::kPlanTest, ArmMode::kPlanMoveTo, ArmMode::kRetrain, ArmMode::kEstimate}) {
     EXPECT_EQ(next(m, OperatorCommand::kHold), ArmMode::kHold) << armModeName(m);
     EXPECT_EQ(next(m, OperatorCommand::kRetrain), ArmMode::kRetrain) << armModeName(m);
     EXPECT_EQ(next(m, OperatorCommand::kStop), ArmMode::kStopped) << armModeName(m);

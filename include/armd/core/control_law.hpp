@@ -20,23 +20,23 @@
 namespace armd {
 
 struct RobotState {
-  double t_s = 0.0;                       // since the run's first sample
-  JointState joints;                      // q, dq (the state estimate) and each joint's dt
-  JointAngles angles{Vec2::Zero()};       // joints.q with its sines and cosines
-  Vec2 ddq_raw = Vec2::Zero();            // differenced velocity (unfiltered) [rad/s^2]
-  Vec2 tau_measured_nm = Vec2::Zero();    // (2-45) from the current monitors
-  Mat32 jacobian = Mat32::Zero();         // (3-2) at q
+  double t_s = 0.0;                     // since the run's first sample
+  JointState joints;                    // q, dq (the state estimate) and each joint's dt
+  JointAngles angles{Vec2::Zero()};     // joints.q with its sines and cosines
+  Vec2 ddq_raw = Vec2::Zero();          // differenced velocity (unfiltered) [rad/s^2]
+  Vec2 tau_measured_nm = Vec2::Zero();  // (2-45) from the current monitors
+  Mat32 jacobian = Mat32::Zero();       // (3-2) at q
   // Force estimates this cycle, world frame [N] (zero when their part is off; f_true NaN on the rig).
   Vec3 f_main_n = Vec3::Zero();
   Vec3 f_shadow_n = Vec3::Zero();
-  Vec3 f_sensor_n = Vec3::Zero();         // the JR3 chain's output (SPEC 7)
-  Vec3 f_true_n = Vec3::Zero();           // the plant's truth, for the scorers only
+  Vec3 f_sensor_n = Vec3::Zero();  // the JR3 chain's output (SPEC 7)
+  Vec3 f_true_n = Vec3::Zero();    // the plant's truth, for the scorers only
 };
 
 struct Reference {
-  DesiredState desired;                   // what the law tracks (after the admittance loop)
+  DesiredState desired;  // what the law tracks (after the admittance loop)
   ControlMode gains = ControlMode::kTest;
-  bool adapt = false;                     // a_hat, the networks and hinge terms adapt this cycle
+  bool adapt = false;  // a_hat, the networks and hinge terms adapt this cycle
 };
 
 class ControlLaw {

@@ -200,7 +200,7 @@ class ControlCycle {
   bool detectCollision(const CycleFrame& f, const DesiredState& nominal) noexcept;
   void react(CollisionReaction reaction) noexcept;
   void followModes(const TrajectorySample& traj) noexcept;
-  void checkComplyBounds() noexcept;  // collision.comply's drift and time limits
+  void checkComplyBounds() noexcept;    // collision.comply's drift and time limits
   void brakeMeasuredToHold() noexcept;  // from where the arm is and how it moves
   Vec2 retreatTarget(const Vec2& q) const noexcept;
   bool dithered(const CycleFrame& f) const noexcept;
@@ -212,10 +212,10 @@ class ControlCycle {
   SpscQueue<ControlRecord>& control_log_;
   SpscQueue<ParamsRecord>& params_log_;
   AdaptiveController controller_;
-  AdaptiveLaw adaptive_law_;   // the laws behind the seam (control_law.hpp), over controller_
+  AdaptiveLaw adaptive_law_;  // the laws behind the seam (control_law.hpp), over controller_
   ComplyLaw comply_law_;
   DitherModifier dither_;
-  RobotState state_;           // this cycle's: every record is cut from it
+  RobotState state_;  // this cycle's: every record is cut from it
   JointStateEstimator estimator_;
   TrajectoryGenerator trajectory_;
   CounterUnwrapper unwrap_[kJoints];

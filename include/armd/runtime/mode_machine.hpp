@@ -19,20 +19,20 @@
 namespace armd {
 
 enum class ArmMode : std::int32_t {
-  kStarting = 0,   // before the first cycle
-  kPlanTrain,      // following the plan: a phase that adapts
-  kPlanTest,       // ... a phase that does not (test sinusoids, hold, validation)
-  kPlanMoveTo,     // ... a move-to
-  kHold,           // operator hold: the nominal braked to rest, then held; adaptation off
-  kRetrain,        // operator retrain: the training phase from where the brake stops
-  kEstimate,       // operator estimate: the motion continues, test gains, adaptation off
-  kStopping,       // collision reaction stop: braking to rest
-  kRetreating,     // collision reaction retreat: back along the path
-  kComplying,      // collision reaction comply: the learned model only, no position loop
-  kLatched,        // a reaction ended at rest; the collision stays latched until recover
-  kRecovering,     // recovered: holding until detection re-arms (collision.rearm_after_s of quiet)
-  kStopped,        // the run ends: the plan finished, its time is up, or an operator stop
-  kFault,          // a safety stop or a hardware fault ended the run
+  kStarting = 0,  // before the first cycle
+  kPlanTrain,     // following the plan: a phase that adapts
+  kPlanTest,      // ... a phase that does not (test sinusoids, hold, validation)
+  kPlanMoveTo,    // ... a move-to
+  kHold,          // operator hold: the nominal braked to rest, then held; adaptation off
+  kRetrain,       // operator retrain: the training phase from where the brake stops
+  kEstimate,      // operator estimate: the motion continues, test gains, adaptation off
+  kStopping,      // collision reaction stop: braking to rest
+  kRetreating,    // collision reaction retreat: back along the path
+  kComplying,     // collision reaction comply: the learned model only, no position loop
+  kLatched,       // a reaction ended at rest; the collision stays latched until recover
+  kRecovering,    // recovered: holding until detection re-arms (collision.rearm_after_s of quiet)
+  kStopped,       // the run ends: the plan finished, its time is up, or an operator stop
+  kFault,         // a safety stop or a hardware fault ended the run
 };
 constexpr int kArmModes = 14;
 const char* armModeName(ArmMode mode);
@@ -91,18 +91,18 @@ class ModeMachine {
   CommandVerdict command(OperatorCommand command, const CommandContext& context) noexcept;
 
   // What the cycle saw this cycle. Each is ignored in the modes it does not apply to.
-  void followPlan(const PhaseSpec& phase) noexcept;  // kStarting and the plan modes follow the phase's kind
+  void followPlan(const PhaseSpec& phase) noexcept;     // kStarting and the plan modes follow the phase's kind
   void collision(CollisionReaction reaction) noexcept;  // a reaction begins (kNone: nothing changes)
-  void overrideAtRest() noexcept;     // the override reached its final hold
-  void detectionArmed() noexcept;     // collision detection is armed again
-  void complyLimit(const char* why) noexcept;  // a comply bound: stop (brake to rest), then latched
-  void finished() noexcept;           // the plan ended, the time is up, or a stop was carried out
+  void overrideAtRest() noexcept;                       // the override reached its final hold
+  void detectionArmed() noexcept;                       // collision detection is armed again
+  void complyLimit(const char* why) noexcept;           // a comply bound: stop (brake to rest), then latched
+  void finished() noexcept;                             // the plan ended, the time is up, or a stop was carried out
   void fault() noexcept;
 
   // What the stages ask of it.
   // The phase's own gains and adaptation (plan modes, retrain); else test gains, none.
   bool followsPhaseMode() const noexcept;
-  bool onPlan() const noexcept;       // following the plan (validation scoring, the test hold's dither)
+  bool onPlan() const noexcept;  // following the plan (validation scoring, the test hold's dither)
   bool complying() const noexcept { return mode_ == ArmMode::kComplying; }
   // A reaction is running or its collision is latched (in virtual time its hold ends the
   // run when the plan would have ended).
