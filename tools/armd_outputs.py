@@ -240,6 +240,20 @@ def make_directory(path, tool):
         _write_manifest(path, {})
 
 
+def record_file(path, tool):
+    """Records in the tool manifest a regular file the caller itself just created (O_EXCL),
+    such as a lock file, as it is now."""
+    path = os.fspath(path)
+    directory, name = os.path.split(os.path.abspath(path))
+    with _lock:
+        st = os.lstat(path)
+        if not stat.S_ISREG(st.st_mode):
+            raise OutputError(f"{path}: not a regular file")
+        files = read_manifest(directory)
+        files[name] = {**_stamp(st), "tool": tool}
+        _write_manifest(directory, files)
+
+
 def forget(path):
     """Removes path if the manifest records it unchanged (a tool's own file); else leaves it."""
     path = os.fspath(path)
@@ -269,3 +283,90 @@ def save_figure(fig, path, tool, **savefig_args):
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", **savefig_args)
     write_file(path, buffer.getvalue(), tool)
+
+
+# ---------------------------------------------------------------- armd's own files
+
+ARMD_MANIFEST = ".armd-manifest"   # armd's record of what it wrote (src/runtime/log_dir.cpp)
+MAX_ARMD_MANIFEST_BYTES = 1 << 20  # log_dir.cpp kMaxManifestBytes: larger is not armd's
+
+
+def _armd_manifest_lines(dir_fd, path):
+    """The lines of armd's manifest in the directory, if armd would trust it (a regular file
+    with one link, at most 1 MiB: log_dir.cpp manifestDistrust); else OutputError."""
+    where = os.path.join(path, ARMD_MANIFEST)
+    try:
+        fd = os.open(ARMD_MANIFEST, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK, dir_fd=dir_fd)
+    except FileNotFoundError:
+        raise OutputError(f"{where}: no such file: nothing there is known to be armd's") from None
+    except OSError as err:
+        raise OutputError(f"{where}: cannot open: {err.strerror}") from err
+    with os.fdopen(fd, "rb") as f:
+        st = os.fstat(f.fileno())
+        if not stat.S_ISREG(st.st_mode) or st.st_nlink != 1 or st.st_size > MAX_ARMD_MANIFEST_BYTES:
+            raise OutputError(f"{where}: not armd's manifest (a regular file with one link, at most "
+                              f"{MAX_ARMD_MANIFEST_BYTES} bytes): nothing there is known to be armd's")
+        return f.read().decode("utf-8", errors="replace").splitlines()
+
+
+def _armd_entry(line):
+    """(growing, inode, size, mtime_ns, name) of a manifest line "g|f inode size mtime_ns name", or None."""
+    parts = line.split(" ", 4)
+    if len(parts) != 5 or parts[0] not in ("g", "f") or not all(p.isdigit() for p in parts[1:4]) or not parts[4]:
+        return None
+    return parts[0] == "g", int(parts[1]), int(parts[2]), int(parts[3]), parts[4]
+
+
+def drop_armd_outputs(log_dir, names):
+    """Removes each of names (plain file names) from armd's log directory log_dir when armd's
+    manifest there records it as armd left it (armd --replace's rule, log_dir.cpp
+    matchesManifest: same inode, and same size and time, or at least the size for a file
+    still growing when armd ended), then rewrites the manifest without it. armd's own lock on
+    the directory (flock) is held meanwhile, so no armd runs there. A file the manifest does
+    not record, or that changed since, stays. Returns [(name, bytes)] removed; OutputError
+    when the directory is in use or its manifest is not armd's."""
+    try:
+        dir_fd = os.open(log_dir, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW)
+    except OSError as err:
+        raise OutputError(f"{log_dir}: cannot open the log directory: {err.strerror}") from err
+    try:
+        try:
+            import fcntl
+            fcntl.flock(dir_fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise OutputError(f"{log_dir}: an armd run is writing into it; nothing was removed") from None
+        lines = _armd_manifest_lines(dir_fd, log_dir)
+        removed, kept_lines = [], []
+        for line in lines:
+            entry = _armd_entry(line)
+            if entry is None or entry[4] not in names:
+                kept_lines.append(line)
+                continue
+            growing, inode, size, mtime_ns, name = entry
+            try:
+                st = os.stat(name, dir_fd=dir_fd, follow_symlinks=False)
+            except FileNotFoundError:
+                continue  # gone already: the line goes too
+            same = stat.S_ISREG(st.st_mode) and st.st_ino == inode and (
+                st.st_size >= size if growing else (st.st_size == size and st.st_mtime_ns == mtime_ns))
+            if not same:
+                kept_lines.append(line)  # not what armd left: never armd-sweep's to remove
+                continue
+            os.unlink(name, dir_fd=dir_fd)
+            removed.append((name, st.st_size))
+        if len(kept_lines) != len(lines):
+            # The file first, then its line: a crash in between leaves a line without a
+            # file, which --replace ignores (the other way round it would refuse the file).
+            temp = f".armd-tmp-{os.getpid()}-{threading.get_ident()}-{ARMD_MANIFEST}"
+            fd = os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o644, dir_fd=dir_fd)
+            with os.fdopen(fd, "wb") as f:
+                f.write(("\n".join(kept_lines) + "\n").encode("utf-8"))
+                f.flush()
+                os.fsync(f.fileno())
+            os.rename(temp, ARMD_MANIFEST, src_dir_fd=dir_fd, dst_dir_fd=dir_fd)
+            os.fsync(dir_fd)
+        return removed
+    except OSError as err:
+        raise OutputError(f"{log_dir}: cannot remove armd's files: {err.strerror}") from err
+    finally:
+        os.close(dir_fd)  # releases the flock
