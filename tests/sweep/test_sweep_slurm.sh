@@ -1,8 +1,12 @@
 #!/bin/bash
 # armd-sweep --slurm against a real single-node Slurm (issue 20): munged, slurmctld and slurmd
 # started here as root on localhost from a slurm.conf in a temp dir (proctrack/linuxproc,
-# RealMemory from `slurmd -C`, a temporary munge key), a 4-run sweep submitted with the
-# generated submit.sh (the job array, then the collection job afterok), and results.csv checked.
+# RealMemory from `slurmd -C`, a temporary munge key, MaxArraySize=4), a 6-run sweep in a
+# directory with a space in its name submitted with the generated submit.sh (two job arrays
+# below MaxArraySize, the second after the first, then the collection job afterany), and
+# results.csv and failed.txt checked: run 4's armd is SIGKILLed (exit.json says so), run 5's
+# whole task is SIGKILLed (only Slurm's record says so); the collection still runs, names
+# both by manifest index and exits 6; keep: summary dropped the other runs' control.csv.
 # The daemons are stopped on every exit (trap). Exit 77 (CTest SKIP) only when Slurm cannot
 # start here, saying why.
 #   tests/sweep/test_sweep_slurm.sh ARMD_BINARY SOURCE_DIR
@@ -83,6 +87,7 @@ SelectType=select/cons_tres
 SelectTypeParameters=CR_Core
 ReturnToService=2
 MinJobAge=600
+MaxArraySize=4
 $NODE_LINE NodeAddr=127.0.0.1 State=UNKNOWN
 PartitionName=debug Nodes=$NODE Default=YES MaxTime=INFINITE State=UP
 EOF
@@ -102,58 +107,93 @@ done
 [ $up = 1 ] || { show_logs; skip "the node did not become idle in 30 s (state '$state')"; }
 echo "slurm up: node $NODE ($NODE_LINE), ports $CTLD_PORT/$SLURMD_PORT"
 
-# Four short training runs (20 s of (4-4): one period of its three sines), a grid over the
-# noise seed and the plant's a8, so that the collected truth must follow the plant.
+# Six short training runs (20 s of (4-4): one period of its three sines), a grid over the
+# noise seed and the plant's a8, so that the collected truth must follow the plant. The
+# armd is a wrapper that SIGKILLs itself in run 4, and in run 5 SIGKILLs its armd-sweep
+# --task (the Slurm task's own process) and then itself.
 cat > "$T/spec.yaml" << EOF
 base: [config/sim_train.yaml]
 grid: true
+keep: summary
 set:
   trajectory.phases.1.duration_s: 20
 vary:
-  sim.seed: {grid: [1, 2]}
+  sim.seed: {grid: [1, 2, 3]}
   sim.a_true.7: {grid: [0.9, 1.1], scale: true}
 success: {param_tolerance: 0.05}
 EOF
+KILLING_ARMD="$T/killing armd"
+cat > "$KILLING_ARMD" << EOF
+#!/bin/sh
+case "\$*" in
+  *runs/0004/log*) kill -KILL \$\$ ;;
+  *runs/0005/log*) kill -KILL \$PPID; kill -KILL \$\$ ;;
+esac
+exec "$ARMD" "\$@"
+EOF
+chmod +x "$KILLING_ARMD"
+OUT="$T/my sweep"
 cd "$SRC" || fail "cannot cd to $SRC"
-"$SRC/tools/armd-sweep" "$T/spec.yaml" --out "$T/sweep" --slurm --jobs 2 --armd "$ARMD" || fail "armd-sweep --slurm failed"
-for f in sweep.sbatch collect.sbatch submit.sh manifest.json manifest.csv; do
-  [ -f "$T/sweep/$f" ] || fail "no $f"
+"$SRC/tools/armd-sweep" "$T/spec.yaml" --out "$OUT" --slurm --jobs 2 --armd "$KILLING_ARMD" 2> "$T/slurm_write.txt" ||
+  { cat "$T/slurm_write.txt"; fail "armd-sweep --slurm failed"; }
+grep -q 'in 2 array(s) below MaxArraySize 4 (scontrol show config)' "$T/slurm_write.txt" ||
+  fail "MaxArraySize not read from scontrol show config: $(cat "$T/slurm_write.txt")"
+for f in sweep_0.sbatch sweep_1.sbatch collect.sbatch submit.sh manifest.json manifest.csv; do
+  [ -f "$OUT/$f" ] || fail "no $f"
 done
-grep -q '^#SBATCH --array=0-3%2$' "$T/sweep/sweep.sbatch" || fail "sweep.sbatch has no --array=0-3%2: $(cat "$T/sweep/sweep.sbatch")"
-grep -q 'dependency=afterok' "$T/sweep/submit.sh" || fail "submit.sh does not make the collection depend on the array"
-[ ! -e "$T/sweep/runs/0000" ] || fail "--slurm ran something locally"
+grep -q '^#SBATCH --array=0-3%2$' "$OUT/sweep_0.sbatch" || fail "sweep_0.sbatch has no --array=0-3%2: $(cat "$OUT/sweep_0.sbatch")"
+grep -q '^#SBATCH --array=0-1%2$' "$OUT/sweep_1.sbatch" || fail "sweep_1.sbatch has no --array=0-1%2: $(cat "$OUT/sweep_1.sbatch")"
+grep -q 'dependency=afterany' "$OUT/submit.sh" || fail "submit.sh does not make the collection depend on the arrays"
+[ ! -e "$OUT/runs/0000" ] || fail "--slurm ran something locally"
 
-submitted=$(sh "$T/sweep/submit.sh") || { show_logs; fail "submit.sh failed: $submitted"; }
+submitted=$(sh "$OUT/submit.sh") || { show_logs; fail "submit.sh failed: $submitted"; }
 echo "$submitted"
-ARRAY=$(echo "$submitted" | sed -n 's/^array \([0-9]*\), collection \([0-9]*\)$/\1/p')
-COLLECT=$(echo "$submitted" | sed -n 's/^array \([0-9]*\), collection \([0-9]*\)$/\2/p')
-[ -n "$ARRAY" ] && [ -n "$COLLECT" ] || fail "cannot read the job ids from: $submitted"
+ARRAY0=$(echo "$submitted" | sed -n 's/^arrays \([0-9]*\) \([0-9]*\), collection \([0-9]*\)$/\1/p')
+ARRAY1=$(echo "$submitted" | sed -n 's/^arrays \([0-9]*\) \([0-9]*\), collection \([0-9]*\)$/\2/p')
+COLLECT=$(echo "$submitted" | sed -n 's/^arrays \([0-9]*\) \([0-9]*\), collection \([0-9]*\)$/\3/p')
+[ -n "$ARRAY0" ] && [ -n "$ARRAY1" ] && [ -n "$COLLECT" ] || fail "cannot read the job ids from: $submitted"
 
 job_state() { scontrol show job "$1" 2> /dev/null | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p' | sort -u | tr '\n' ' '; }
 start=$SECONDS
 while :; do
   state=$(job_state "$COLLECT")
   case "$state" in
-    "COMPLETED ") break ;;
-    *FAILED*|*CANCELLED*|*TIMEOUT*|*NODE_FAIL*|*OUT_OF_MEMORY*)
-      show_logs; scontrol show job "$ARRAY"; fail "the collection job $COLLECT ended $state" ;;
+    "FAILED ") break ;;  # exit 6: the collection ran and found the killed runs
+    *COMPLETED*|*CANCELLED*|*TIMEOUT*|*NODE_FAIL*|*OUT_OF_MEMORY*)
+      show_logs; cat "$OUT/slurm/collect.out"; fail "the collection job $COLLECT ended $state, not FAILED (exit 6)" ;;
   esac
   if [ $((SECONDS - start)) -gt $TIMEOUT_S ]; then
-    show_logs; scontrol show job "$ARRAY"; scontrol show job "$COLLECT"; fail "not done in ${TIMEOUT_S} s (collection: $state)"
+    show_logs; scontrol show job "$ARRAY0"; scontrol show job "$ARRAY1"; scontrol show job "$COLLECT"
+    fail "not done in ${TIMEOUT_S} s (collection: $state)"
   fi
   sleep 1
 done
-echo "array $ARRAY: $(job_state "$ARRAY"); collection $COLLECT: COMPLETED after $((SECONDS - start)) s"
-[ "$(job_state "$ARRAY")" = "COMPLETED " ] || fail "array tasks not all COMPLETED: $(job_state "$ARRAY")"
+echo "arrays $ARRAY0: $(job_state "$ARRAY0")$ARRAY1: $(job_state "$ARRAY1")collection $COLLECT: FAILED after $((SECONDS - start)) s"
+scontrol show job "$COLLECT" | grep -q 'ExitCode=6:0' ||
+  fail "collection exit code: $(scontrol show job "$COLLECT" | grep -o ' ExitCode=[0-9:]*')"
+[ "$(job_state "$ARRAY0")" = "COMPLETED " ] || fail "array $ARRAY0's tasks not all COMPLETED: $(job_state "$ARRAY0")"
+[ "$(job_state "$ARRAY1")" = "FAILED " ] || fail "array $ARRAY1's tasks not both FAILED: $(job_state "$ARRAY1")"
 
-# The array's outputs, as the collection job read them.
-/usr/bin/python3 - "$T/sweep" "$NODE" << 'EOF' || { cat "$T/sweep/slurm/collect.out"; fail "results.csv"; }
+# The arrays' outputs, as the collection job read them.
+/usr/bin/python3 - "$OUT" "$NODE" "$ARRAY1" << 'EOF' || { cat "$OUT/slurm/collect.out"; fail "results.csv"; }
 import csv, json, os, sys
-out, node = sys.argv[1], sys.argv[2]
+out, node, array1 = sys.argv[1], sys.argv[2], sys.argv[3]
 rows = list(csv.DictReader(open(os.path.join(out, "results.csv"))))
-assert len(rows) == 4, f"{len(rows)} rows"
-assert [(r["sim.seed"], r["sim.a_true.7"]) for r in rows] == [("1", "0.9"), ("1", "1.1"), ("2", "0.9"), ("2", "1.1")], rows
-for i, r in enumerate(rows):
+assert len(rows) == 6, f"{len(rows)} rows"
+assert [(r["sim.seed"], r["sim.a_true.7"]) for r in rows] == [
+    ("1", "0.9"), ("1", "1.1"), ("2", "0.9"), ("2", "1.1"), ("3", "0.9"), ("3", "1.1")], rows
+failed = open(os.path.join(out, "failed.txt")).read().splitlines()
+assert "2 of 6 runs failed" in failed[0] and "(runs 4-5)" in failed[0], failed
+assert failed[1] == "run 4 (runs/0004): armd killed by signal 9 (SIGKILL): no summary.json", failed
+assert failed[2].startswith("run 5 (runs/0005): no exit record (not run, or its task was killed before armd-sweep "
+                            f"recorded the exit); Slurm: job {array1}_1 FAILED, killed by signal 9 (SIGKILL)"), failed
+assert len(failed) == 3, failed
+collect_out = open(os.path.join(out, "slurm", "collect.out")).read()
+assert "run 4 (runs/0004): armd killed by signal 9 (SIGKILL)" in collect_out, collect_out
+assert "6 runs, 4 ran, 0 succeeded" in collect_out, collect_out
+for name in ("task_0_0", "task_0_1", "task_0_2", "task_0_3", "task_4_0", "task_4_1"):
+    assert os.path.isfile(os.path.join(out, "slurm", name + ".out")), f"no slurm/{name}.out"
+for i, r in enumerate(rows[:4]):
     assert r["exit_code"] == "0" and r["exit_reason"] == "completed", r
     # the truth scored is the plant's: a8 = -3.104 x the factor
     assert abs(float(r["a_true.a8"]) - (-3.104 * float(r["sim.a_true.7"]))) < 1e-12, r
@@ -165,11 +205,15 @@ for i, r in enumerate(rows):
     assert 22.4 < float(r["sim_time_s"]) < 22.6, r["sim_time_s"]  # 0.5 + 20 + 2 s
     run = json.load(open(os.path.join(out, "runs", f"{i:04d}", "exit.json")))
     assert run["exit_code"] == 0 and run["host"].split(".")[0] == node, run
-    assert os.path.isfile(os.path.join(out, "slurm", f"run_{i}.out")), f"no slurm/run_{i}.out"
+    # keep: summary: the task dropped control.csv, and only it
+    log = os.path.join(out, "runs", f"{i:04d}", "log")
+    assert [d["file"] for d in run["dropped"]] == ["log/control.csv"] and run["dropped"][0]["bytes"] > 100000, run
+    assert not os.path.exists(os.path.join(log, "control.csv")), log
+    assert all(os.path.isfile(os.path.join(log, n)) for n in ("summary.json", "effective_config.yaml",
+                                                            "learned_params.yaml", "params.csv")), os.listdir(log)
 # the noise seed does not reach training: same a8 factor, same learned a_hat to the last digit
 assert rows[0]["a_hat.a9"] == rows[2]["a_hat.a9"] and rows[1]["a_hat.a9"] == rows[3]["a_hat.a9"], rows
 assert os.path.getsize(os.path.join(out, "success_by_factor.png")) > 10000
-assert "4 runs, 4 ran, 0 succeeded" in open(os.path.join(out, "slurm", "collect.out")).read()
-print("results.csv: 4 rows from the array, exit 0, scores present")
+print("results.csv: 6 rows from two arrays, 4 with exit 0 and scores; failed.txt names runs 4 and 5")
 EOF
 echo "PASS"
