@@ -43,3 +43,8 @@ vary:
     loguniform: [0.5, 2.0]
     scale: true
 success: {param_tolerance: 0.10}
+# Keep each run's summary.json, effective_config.yaml, learned parameters and params.csv;
+# its control.csv (33 MB per 600 s of training at 100 Hz, more with the validation: over
+# 6.7 GB for the 200 runs) is removed once the run is complete. keep: all keeps it (for
+# armd identify or armd-report on a run).
+keep: summary

@@ -309,15 +309,17 @@ class SweepTest(unittest.TestCase):
         self.assertEqual(len(rows_of(os.path.join(out, "results.csv"))), 2)
 
     def test_a_1500_run_grid_becomes_arrays_below_max_array_size(self):
-        # 15 x 10 x 10 = 1500 runs (15 armd --check calls: the longest grid), written as
-        # Slurm scripts into a directory with a space in its name, nothing submitted.
+        # 5 x 5 x 5 x 4 x 3 = 1500 runs (5 armd --check calls: the longest grid), written as
+        # Slurm scripts into a directory with a space and quotes in its name, nothing submitted.
         spec = self.spec("""\
             base: [config/sim_train.yaml]
             grid: true
             vary:
-              sim.seed: {grid: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15]}
-              controller.gamma.0: {grid: [100, 200, 300, 400, 500, 600, 700, 800, 900, 1000]}
-              controller.gamma.2: {grid: [100, 200, 300, 400, 500, 600, 700, 800, 900, 1000]}
+              sim.seed: {grid: [1, 2, 3, 4, 5]}
+              controller.gamma.0: {grid: [200, 400, 600, 800, 1000]}
+              controller.gamma.2: {grid: [200, 400, 600, 800, 1000]}
+              controller.gamma.7: {grid: [250, 500, 750, 1000]}
+              controller.gamma.8: {grid: [500, 1000, 1500]}
             """)
         out = os.path.join(self.tmp, "a sweep 'dir'")
         for size, how in ((1001, ["--max-array-size", "1001"]), (300, "scontrol says 300"),
