@@ -251,10 +251,10 @@ class ToolsContract(unittest.TestCase):
         out = os.path.join(self.tmp, "fuzz_collect")
         code, _, err = tool(SWEEP, spec, "--out", out, "--armd", ARMD, "--slurm")
         self.assertEqual(code, 0, err)
-        run0 = os.path.join(out, "runs", "0000")
-        shutil.copytree(self.run_dir, os.path.join(run0, "log"))
-        with open(os.path.join(run0, "exit.json"), "w") as f:
-            json.dump({"exit_code": 0, "wall_s": 1.0}, f)
+        for run in ("0000", "0001"):  # both runs finished: a complete sweep collects with 0
+            shutil.copytree(self.run_dir, os.path.join(out, "runs", run, "log"))
+            with open(os.path.join(out, "runs", run, "exit.json"), "w") as f:
+                json.dump({"exit_code": 0, "wall_s": 1.0}, f)
         files = {n: self.read(os.path.join(out, n)) for n in ("manifest.json", "runs/0000/exit.json",
                                                                   "runs/0000/log/summary.json")}
         code, _, err = tool(SWEEP, "--collect", out)
@@ -271,9 +271,14 @@ class ToolsContract(unittest.TestCase):
                     code, _, err = tool(SWEEP, *cmd)
                     where = f"{name} case {case} ({cmd[0]}): {bad[:160]!r}"
                     self.assertNotIn("Traceback", err, where)
-                    self.assertIn(code, (0, 2), where + err)
+                    # 6 (issue 31 item 4): collected, and a run has no usable summary (a
+                    # corrupted exit record that is still one, e.g. a negative exit code)
+                    self.assertIn(code, (0, 2, 6) if cmd[0] == "--collect" else (0, 2), where + err)
                     if code == 2:
                         self.assertIn(out, err, where)
+                    if code == 6:
+                        self.assertIn("run 0 (runs/0000): ", self.read(os.path.join(out, "failed.txt")).decode(),
+                                      where)
 
 
     # ------------------------------------------------------------ the kind of run (issue 31 item 5)
