@@ -176,6 +176,7 @@ class SweepTest(unittest.TestCase):
             ("vary:\n  sim.seed: {grid: [1]}\nsamplez: 1\n", "samplez: unknown key"),
             ("vary:\n  sim.seed: {grid: [1]}\n  sim.seed: {grid: [2]}\n", "key 'sim.seed' given twice"),
             ("vary:\n  sim.seed: {grid: [1]}\nsuccess: {param_tolerance: 5}\n", "success: param_tolerance: expected a fraction"),
+            ("vary:\n  sim.seed: {grid: [1]}\nkeep: control\n", "keep: expected one of: all, summary"),
         ]
         for body, message in cases:
             with self.subTest(message=message):
@@ -391,6 +392,13 @@ class SweepTest(unittest.TestCase):
                                              "collect.sbatch"] +
                                  [x for j, o in zip(ids, offsets) for x in ("--array-job", f"{j}:{o}")])
         self.assertFalse(os.path.exists(os.path.join(out, "runs", "0000")), "--slurm ran something")
+        # What an #SBATCH line cannot say is refused before anything is written.
+        for name, char in (("100%", "'%'"), ("back\\slash", "'\\\\'")):
+            bad = os.path.join(self.tmp, name)
+            code, _, err = sweep(spec, "--out", bad, "--slurm")
+            self.assertEqual(code, 2, err)
+            self.assertIn(f"{bad}: --output: a path with {char} cannot be written into an #SBATCH line", err)
+            self.assertFalse(os.path.exists(bad))
 
     def test_a_sweep_directory_in_use_is_refused_naming_the_holder(self):
         # an armd that takes 3 s to start, so that the first sweep holds its lock meanwhile
