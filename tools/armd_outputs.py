@@ -21,7 +21,7 @@ import os
 import stat
 import threading
 
-DERIVED_MANIFEST = ".armd-derived.json"   # per directory: {"files": {name: {inode, size, mtime_ns, tool}}}
+DERIVED_MANIFEST = ".armd-derived.json"   # per directory: {"files": {name: {inode, size, mtime_ns, tool[, growing]}}}
 MAX_MANIFEST_BYTES = 4 << 20              # a tool manifest larger than this is not one of ours
 # The names armd writes into a log directory (include/armd/runtime/log_dir.hpp kOutputNames,
 # its manifest, previous/): never a tool's target, present or not.
@@ -39,6 +39,17 @@ class OutputError(Exception):
 
 def _stamp(st):
     return {"inode": st.st_ino, "size": st.st_size, "mtime_ns": st.st_mtime_ns}
+
+
+def _unchanged(record, st):
+    """The file is what the record says the tool left: the same stamp, or for a file still
+    being written when the record was made ("growing": a stream whose tool may have died
+    before closing it) the same inode and at least the recorded size (armd's own rule for
+    its growing CSVs, log_dir.cpp matchesManifest)."""
+    if record.get("growing") is True:
+        return record.get("inode") == st.st_ino and isinstance(record.get("size"), int) and \
+            st.st_size >= record["size"]
+    return {k: record.get(k) for k in ("inode", "size", "mtime_ns")} == _stamp(st)
 
 
 def read_manifest(directory):
@@ -127,7 +138,7 @@ def check_target(path, tool):
     if record is None:
         raise OutputError(f"{path}: exists and no armd tool wrote it (not in {os.path.join(directory, DERIVED_MANIFEST)}); "
                           f"{tool} does not overwrite it: remove it or choose another output")
-    if {k: record.get(k) for k in ("inode", "size", "mtime_ns")} != _stamp(st):
+    if not _unchanged(record, st):
         raise OutputError(f"{path}: changed since {record.get('tool', 'a tool')} wrote it (inode, size or time "
                           f"differ from {DERIVED_MANIFEST}); {tool} does not overwrite it")
     return None
@@ -161,7 +172,9 @@ def append_file(path, text, tool):
 
 
 class _Stream:
-    """A new file (O_EXCL, O_NOFOLLOW) that is recorded in the manifest when closed."""
+    """A new file (O_EXCL, O_NOFOLLOW), recorded in the manifest as growing when created (so
+    that a tool killed while writing it, SIGKILL included, leaves a file the next run may
+    replace) and as it is when closed."""
 
     def __init__(self, path, tool):
         self.path, self.tool = path, tool
@@ -172,6 +185,11 @@ class _Stream:
         except OSError as err:
             raise OutputError(f"{path}: cannot create: {err.strerror}") from err
         self.file = os.fdopen(fd, "w", encoding="utf-8")
+        directory, name = os.path.split(os.path.abspath(path))
+        with _lock:
+            files = read_manifest(directory)
+            files[name] = {**_stamp(os.fstat(fd)), "tool": tool, "growing": True}
+            _write_manifest(directory, files)
 
     def __enter__(self):
         return self.file
@@ -265,8 +283,7 @@ def forget(path):
             st = os.lstat(path)
         except FileNotFoundError:
             return
-        if record is None or {k: record.get(k) for k in ("inode", "size", "mtime_ns")} != _stamp(st) \
-                or not stat.S_ISREG(st.st_mode):
+        if record is None or not _unchanged(record, st) or not stat.S_ISREG(st.st_mode):
             return
         try:
             os.unlink(path)

@@ -401,10 +401,12 @@ class SweepTest(unittest.TestCase):
             self.assertFalse(os.path.exists(bad))
 
     def test_a_sweep_directory_in_use_is_refused_naming_the_holder(self):
-        # an armd that takes 3 s to start, so that the first sweep holds its lock meanwhile
+        # an armd that takes 3 s to start (and says when it has), so that the first sweep
+        # holds its lock meanwhile
+        started = os.path.join(self.tmp, "started")
         slow = write_script(os.path.join(self.tmp, "slow_armd"), f"""\
             #!/bin/sh
-            case "$*" in *--log-dir*) sleep 3 ;; esac
+            case "$*" in *--log-dir*) touch {shlex.quote(started)}; sleep 3 ;; esac
             exec {shlex.quote(ARMD)} "$@"
             """)
         spec = self.spec(SHORT_SPEC.replace("KEEP", ""))
@@ -439,16 +441,25 @@ class SweepTest(unittest.TestCase):
                            stderr=subprocess.PIPE, text=True, timeout=60)
         self.assertEqual(r.returncode, 5, r.stderr)
         self.assertIn(f"{os.path.join(out, 'runs', '0001', 'run.lock')}: another armd-sweep task runs run 1 now", r.stderr)
+        # ... and while a task runs, a re-submission (or a local run) is refused: it would
+        # rewrite the scripts and the manifest under the array
+        r = subprocess.run([TOOL, spec, "--out", out, "--slurm", "--armd", ARMD], cwd=SRC, stdout=subprocess.PIPE,
+                           stderr=subprocess.PIPE, text=True, timeout=60)
+        self.assertEqual(r.returncode, 5, r.stderr)
+        self.assertIn(f"{lock}: --slurm (writing the scripts) refused: armd-sweep --task processes hold it "
+                      f"(a Slurm array runs in {out})", r.stderr)
         task.communicate(timeout=120)
         self.assertEqual(task.returncode, 0)
         with open(os.path.join(out, "runs", "0001", "exit.json")) as f:
             self.assertEqual(json.load(f)["exit_code"], 0)
 
-        # A holder killed by SIGKILL leaves no lock behind (the kernel drops a flock).
+        # A holder killed by SIGKILL mid-run leaves no lock behind (the kernel drops a flock),
+        # and the run it left half-done (its armd.log half-written) is redone.
         os.remove(os.path.join(out, "runs", "0001", "exit.json"))
+        os.remove(started)
         killed = subprocess.Popen([TOOL, spec, "--out", out, "--armd", slow], cwd=SRC, stdout=subprocess.DEVNULL,
                                   stderr=subprocess.DEVNULL, start_new_session=True)
-        self.assertTrue(wait_for(lambda: is_locked(os.path.join(out, "runs", "0001", "run.lock"))))
+        self.assertTrue(wait_for(lambda: os.path.exists(started)))
         os.killpg(killed.pid, signal.SIGKILL)  # in the slow armd's sleep: mid-run
         killed.wait()
         code, _, err = sweep(spec, "--out", out)
