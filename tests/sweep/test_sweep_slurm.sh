@@ -6,7 +6,8 @@
 # below MaxArraySize, the second after the first, then the collection job afterany), and
 # results.csv and failed.txt checked: run 4's armd is SIGKILLed (exit.json says so), run 5's
 # whole task is SIGKILLed (only Slurm's record says so); the collection still runs, names
-# both by manifest index and exits 6; keep: summary dropped the other runs' control.csv.
+# both by manifest index and exits 6; keep: summary dropped the other runs' control.csv. A
+# re-submission then redoes runs 4 and 5 only (one array at offset 4) and collects with 0.
 # The daemons are stopped on every exit (trap). Exit 77 (CTest SKIP) only when Slurm cannot
 # start here, saying why.
 #   tests/sweep/test_sweep_slurm.sh ARMD_BINARY SOURCE_DIR
@@ -215,5 +216,41 @@ for i, r in enumerate(rows[:4]):
 assert rows[0]["a_hat.a9"] == rows[2]["a_hat.a9"] and rows[1]["a_hat.a9"] == rows[3]["a_hat.a9"], rows
 assert os.path.getsize(os.path.join(out, "success_by_factor.png")) > 10000
 print("results.csv: 6 rows from two arrays, 4 with exit 0 and scores; failed.txt names runs 4 and 5")
+EOF
+
+# A re-submission redoes the two killed runs, and only them (the armd no longer kills):
+# one array at offset 4, then a collection that finds every summary and exits 0.
+printf '#!/bin/sh\nexec "%s" "$@"\n' "$ARMD" > "$KILLING_ARMD"
+"$SRC/tools/armd-sweep" "$T/spec.yaml" --out "$OUT" --slurm --jobs 2 --armd "$KILLING_ARMD" 2> "$T/slurm_write.txt" ||
+  { cat "$T/slurm_write.txt"; fail "the re-submission's armd-sweep --slurm failed"; }
+grep -q '2 of 6 runs in 1 array(s) below MaxArraySize 4' "$T/slurm_write.txt" || fail "re-submission: $(cat "$T/slurm_write.txt")"
+[ ! -e "$OUT/sweep_1.sbatch" ] || fail "the earlier second array's script was left behind"
+grep -q '^#SBATCH --array=0-1%2$' "$OUT/sweep_0.sbatch" || fail "re-submission's array: $(cat "$OUT/sweep_0.sbatch")"
+grep -q '"$((4 + SLURM_ARRAY_TASK_ID))"' "$OUT/sweep_0.sbatch" || fail "re-submission's offset: $(cat "$OUT/sweep_0.sbatch")"
+submitted=$(sh "$OUT/submit.sh") || { show_logs; fail "submit.sh failed: $submitted"; }
+echo "$submitted"
+COLLECT=$(echo "$submitted" | sed -n 's/^arrays \([0-9]*\), collection \([0-9]*\)$/\2/p')
+[ -n "$COLLECT" ] || fail "cannot read the job ids from: $submitted"
+start=$SECONDS
+while :; do
+  state=$(job_state "$COLLECT")
+  case "$state" in
+    "COMPLETED ") break ;;
+    *FAILED*|*CANCELLED*|*TIMEOUT*|*NODE_FAIL*|*OUT_OF_MEMORY*)
+      show_logs; cat "$OUT/slurm/collect.out"; fail "the re-submission's collection $COLLECT ended $state" ;;
+  esac
+  [ $((SECONDS - start)) -le $TIMEOUT_S ] || { show_logs; fail "re-submission not done in ${TIMEOUT_S} s ($state)"; }
+  sleep 1
+done
+echo "re-submission: collection $COLLECT COMPLETED after $((SECONDS - start)) s"
+grep -qx '.*: every one of the 6 runs has a summary.json' "$OUT/failed.txt" || fail "failed.txt: $(cat "$OUT/failed.txt")"
+/usr/bin/python3 - "$OUT" << 'EOF' || fail "results.csv after the re-submission"
+import csv, os, sys
+rows = list(csv.DictReader(open(os.path.join(sys.argv[1], "results.csv"))))
+assert [r["exit_code"] for r in rows] == ["0"] * 6, [r["exit_code"] for r in rows]
+# seed 3 trains as seeds 1 and 2 do (the seed does not reach training)
+assert rows[4]["a_hat.a9"] == rows[0]["a_hat.a9"] and rows[5]["a_hat.a9"] == rows[1]["a_hat.a9"], rows
+assert not any(os.path.exists(os.path.join(sys.argv[1], "runs", f"{i:04d}", "log", "control.csv")) for i in range(6))
+print("results.csv: 6 rows, exit 0, runs 4 and 5 redone")
 EOF
 echo "PASS"
