@@ -29,6 +29,7 @@ Vec2 AdaptiveController::ditherTorque(double t_s) const noexcept {
   Vec2 amplitude = d.amplitude_nm;
   for (int i = 0; i < kJoints; ++i) {
     amplitude[i] += d.hinge_fraction * std::max(std::abs(hinge_[i].positive()), std::abs(hinge_[i].negative()));
+    if (hinge_[i].followsPath()) amplitude[i] = 0.0;
   }
   return amplitude * std::sin(2.0 * M_PI * d.frequency_hz * t_s);
 }

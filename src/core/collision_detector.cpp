@@ -104,7 +104,8 @@ CollisionUpdate CollisionDetector::update(double t_s, const Vec2& tau_ext_nm, co
   // Raised thresholds where the model is weaker: accelerating, or through a reversal.
   for (int i = 0; i < kJoints; ++i) {
     const double a = std::abs(ddq_desired[i]);
-    const bool reversal = std::abs(dq_desired[i]) < settings_.reversal_velocity_rad_s && a >= kReversalMinAccelRadS2;
+    const bool reversal = !reversal_modelled_[i] && std::abs(dq_desired[i]) < settings_.reversal_velocity_rad_s &&
+                          a >= kReversalMinAccelRadS2;
     const bool accelerating = a >= settings_.accelerating_rad_s2;
     factor_[i] = std::max(accelerating ? settings_.accelerating_factor : 1.0, reversal ? settings_.reversal_factor : 1.0);
     raised_[i] = accelerating || reversal;

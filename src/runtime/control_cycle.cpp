@@ -160,9 +160,12 @@ void ControlCycle::start() noexcept {
   path_head_ = path_count_ = 0;
   for (int i = 0; i < kJoints; ++i) {
     // A joint whose friction follows the path (an identified presliding distance, possibly
-    // from the loaded model) needs no reversal hold: its model turns with the joint.
-    residual_.setHoldJoint(i, !controller_.hinge(i).followsPath());
-    momentum_.setHoldJoint(i, !controller_.hinge(i).followsPath());
+    // from the loaded model) needs no reversal hold and no raised reversal threshold: its
+    // model turns with the joint (the dither leaves it out too, AdaptiveController).
+    const bool follows_path = controller_.hinge(i).followsPath();
+    residual_.setHoldJoint(i, !follows_path);
+    momentum_.setHoldJoint(i, !follows_path);
+    collision_.setReversalModelled(i, follows_path);
     saturation_[i].reset();
     stats_.train_dq_d_min[i] = std::numeric_limits<double>::infinity();
     stats_.train_dq_d_max[i] = -std::numeric_limits<double>::infinity();

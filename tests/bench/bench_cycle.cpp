@@ -305,6 +305,53 @@ void BM_CyclePlantExcludedWithEstimators(benchmark::State& state) {
 }
 BENCHMARK(BM_CyclePlantExcludedWithEstimators);
 
+// Issue 28's cost line: the rig's training cycle with both estimators (config/train.yaml
+// composed with config/plants/rig_like_lugre.yaml, estimator on), with the velocity-only
+// hinge terms and with the path model as `armd identify --presliding` writes it for that
+// plant (presliding 5e-5 / 1e-4 rad, law on the nominal path). The replayed joint 1
+// alternates by one encoder count every cycle, so the direction state is updated, exp()
+// included, on every cycle: the model's worst case.
+void runRigCycleBenchmark(benchmark::State& state, bool path_model) {
+  std::vector<std::string> sets = {"estimator.enabled=true"};
+  if (path_model) {
+    sets.push_back("controller.hinge.presliding_rad=[5e-5, 1e-4]");
+    sets.push_back("controller.hinge.feedforward=desired");
+  }
+  const std::string dir = std::string(ARMD_SOURCE_DIR) + "/config/";
+  LoadedConfig loaded;
+  loadConfig({dir + "train.yaml", dir + "plants/rig_like_lugre.yaml"}, sets, &loaded);
+  ReplayHal hal;
+  SpscQueue<ControlRecord> control_queue(1 << 14);
+  SpscQueue<ParamsRecord> params_queue(64);
+  ControlCycle cycle(loaded.config, hal, control_queue, params_queue);
+  std::string error;
+  cycle.configure(&error);
+  cycle.start();
+  Percentiles pct(2000000);
+  std::uint64_t n = 0;
+  for (auto _ : state) {
+    const double t0 = nowNs();
+    const CycleStatus s = cycle.step();
+    pct.add(nowNs() - t0);
+    benchmark::DoNotOptimize(s);
+    if ((++n & 1023) == 0) {
+      state.PauseTiming();
+      ControlRecord r;
+      while (control_queue.tryPop(r)) {
+      }
+      ParamsRecord p;
+      while (params_queue.tryPop(p)) {
+      }
+      state.ResumeTiming();
+    }
+  }
+  pct.publish(state);
+}
+void BM_RigCycleWithEstimatorsVelocityOnlyHinge(benchmark::State& state) { runRigCycleBenchmark(state, false); }
+void BM_RigCycleWithEstimatorsPathModel(benchmark::State& state) { runRigCycleBenchmark(state, true); }
+BENCHMARK(BM_RigCycleWithEstimatorsVelocityOnlyHinge);
+BENCHMARK(BM_RigCycleWithEstimatorsPathModel);
+
 }  // namespace
 }  // namespace armd
 

@@ -261,5 +261,25 @@ TEST(AdaptiveController, WithDesiredFeedforwardTheLawFollowsTheDesiredPathAndThe
   EXPECT_EQ(c.update(state, d, ControlMode::kTest, false).friction_nm[0], c.learnedFriction(0, 0.0));
 }
 
+// The dither keeps a joint sliding that a velocity-only model cannot hold still; a joint
+// whose hinge terms follow the path gets none (issue 28: on the LuGre plant with the
+// identified model the stationary estimate is the same with and without it).
+TEST(AdaptiveController, TheDitherLeavesOutAJointThatFollowsThePath) {
+  ControllerSettings s;
+  s.hinge = HingeSettings{true, 2000.0, 0.002, 0.02};
+  s.hinge.presliding_rad[1] = 1e-4;  // joint 2 follows the path, joint 1 keeps the velocity step
+  s.dither.amplitude_nm = Vec2(1.0, 1.0);
+  s.dither.hinge_fraction = 1.0;
+  s.dither.frequency_hz = 200.0;
+  AdaptiveController c;
+  ASSERT_TRUE(c.configure(s));
+  c.hinge(0).set(6.0, -7.0);
+  c.hinge(1).set(4.0, -3.0);
+  const double t_s = 1.0 / 800.0;  // a quarter period: sin = 1
+  const Vec2 dither = c.ditherTorque(t_s);
+  EXPECT_NEAR(dither[0], 1.0 + 7.0, 1e-12);  // amplitude + hinge_fraction max(|B+|, |B-|)
+  EXPECT_EQ(dither[1], 0.0);
+}
+
 }  // namespace
 }  // namespace armd

@@ -128,6 +128,31 @@ TEST(CollisionDetector, ThresholdsRiseWhileAcceleratingAndNearAReversal) {
   EXPECT_EQ(collisions, 1);
 }
 
+// A joint whose model knows its reversals (issue 28: hinge terms that follow the path) keeps
+// the nominal threshold through a reversal; the accelerating factor still applies to it.
+TEST(CollisionDetector, AJointWhoseModelKnowsTheReversalIsNotRaisedThere) {
+  DetectorRun r(settings());
+  r.d.setReversalModelled(0, true);
+  r.steps(1500, Vec2::Zero());
+  int contacts = 0, collisions = 0;
+  // Joint 2 through a reversal is raised; joint 1 through one is not: 2.5 N m collides.
+  r.steps(10, Vec2(0.0, 0.0), Vec3::Zero(), Vec2(0.005, 0.005), Vec2(0.04, 0.04));
+  EXPECT_FALSE(r.d.raised(0));
+  EXPECT_TRUE(r.d.raised(1));
+  EXPECT_GE(r.steps(10, Vec2(2.5, 0.0), Vec3::Zero(), Vec2(0.005, 0.005), Vec2(0.04, 0.04), &contacts, &collisions), 0);
+  EXPECT_EQ(collisions, 1);
+  // |f| takes the larger factor of the two joints: joint 2's reversal still raises it (3 x 6).
+  r.d.recover();
+  r.steps(1500, Vec2::Zero());
+  collisions = 0;
+  r.steps(100, Vec2::Zero(), Vec3(0.0, 15.0, 0.0), Vec2(0.005, 0.005), Vec2(0.04, 0.04), &contacts, &collisions);
+  EXPECT_EQ(collisions, 0);
+  // Accelerating, joint 1 is raised as before (2 x 2 > 3.5 N m).
+  r.steps(100, Vec2(3.5, 0.0), Vec3::Zero(), Vec2(0.5, 0.1), Vec2(1.0, 0.0), &contacts, &collisions);
+  EXPECT_TRUE(r.d.raised(0));
+  EXPECT_EQ(collisions, 0);
+}
+
 TEST(CollisionDetector, ContactOnlyNeverLatches) {
   CollisionSettings s = settings();
   s.contact_only = true;

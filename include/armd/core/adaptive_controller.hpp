@@ -122,8 +122,10 @@ class AdaptiveController {
   }
 
   // The dither torque at time t_s [N m]: (amplitude_nm + hinge_fraction * learned Coulomb
-  // step) sin(2 pi f t) per joint (DitherSettings). Whether a phase is dithered is the
-  // control cycle's call.
+  // step) sin(2 pi f t) per joint (DitherSettings), and none on a joint whose hinge terms
+  // follow the path (HingeFriction::followsPath): its model knows the stuck joint's
+  // friction, so nothing needs to keep it sliding (issue 28, docs/friction.md). Whether a
+  // phase is dithered is the control cycle's call.
   Vec2 ditherTorque(double t_s) const noexcept;
 
   // The frozen learned model's torque along a desired motion, without feedback:

@@ -18,7 +18,9 @@
 // accelerating_factor while |ddq_d,i| >= accelerating_rad_s2 (inertia errors), by
 // reversal_factor near a velocity reversal, |dq_d,i| < reversal_velocity_rad_s with
 // |ddq_d,i| >= a small floor (stiction: the learned Coulomb step is least right there), the
-// larger where both hold; for |f| by the larger of the two joints' factors.
+// larger where both hold; for |f| by the larger of the two joints' factors. A joint whose
+// model knows the reversal (its hinge terms follow the path, setReversalModelled) is not
+// raised there: only the accelerating factor applies to it (issue 28).
 // A level counts after debounce_s above its threshold without a break. Detection arms only
 // after arm_after_s in which the signal stayed below every contact threshold at start (the
 // observer settles; in training, the model converges), and after rearm_after_s of it after
@@ -87,6 +89,10 @@ class CollisionDetector {
   CollisionUpdate update(double t_s, const Vec2& tau_ext_nm, const Vec3& force_n, const Vec2& dq_desired,
                          const Vec2& ddq_desired) noexcept;
 
+  // Whether joint's model knows its velocity reversals (HingeFriction::followsPath): then
+  // reversal_factor does not apply to it. Kept over reset(); false at construction.
+  void setReversalModelled(int joint, bool modelled) noexcept { reversal_modelled_[joint] = modelled; }
+
   // Unlatches a collision and disarms until arm_after_s of quiet. Nothing else re-arms.
   void recover() noexcept;
 
@@ -109,6 +115,7 @@ class CollisionDetector {
                     double* value, double* threshold) const noexcept;
 
   CollisionSettings settings_;
+  bool reversal_modelled_[kJoints] = {false, false};
   long debounce_cycles_ = 3;
   long clear_cycles_ = 600;
   long arm_cycles_ = 3000;
