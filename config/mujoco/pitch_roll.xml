@@ -15,7 +15,9 @@
   H12 = 0.003 sin q2, H22 = 0.005 (rigid body), g = (-3.104 s1 + 0.219 c1 c2, -0.219 s1 s2).
   Rotor inertia reflected through the gearing (A-15) as armature N_i^2 I_m, I_m = 3.74e-5:
   161^2 I_m = 0.9694454 (pitch), 160^2 I_m = 0.95744 (roll). Friction of the sim configs'
-  (3-8) plant: viscous 0.25 N m s/rad as damping, dry 0.25 N m as frictionloss.
+  (3-8) plant: viscous 0.25 N m s/rad as damping, dry 0.25 N m as frictionloss, its
+  constraint's time constant the shortest MuJoCo allows (solreffriction below;
+  docs/mujoco.md, "Friction and its score").
 -->
 <mujoco model="pitch_roll">
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
@@ -37,15 +39,28 @@
           contype="0" conaffinity="0" condim="1" priority="1" solimp="0.01 0.01 0.001 0.5 2"/>
 
     <body name="pitch_link" pos="0 0 0">
+      <!-- frictionloss is a soft constraint on the joint's acceleration: its force opposes
+           qacc_unconstrained + b qvel, b = 2 / (dmax timeconst), not qvel alone. At MuJoCo's
+           default timeconst 0.02 s (b = 105/s) the test gains' 250 Hz, ~25 N m command
+           ripple flips it every half-cycle up to |qvel| ~ 0.3 rad/s, so while tracking
+           (4-9) it pushed along the motion for part of each cycle and gave 0.03-0.08 N m of its
+           0.25 N m on average. 2 control periods (1 / 1500 s, the least MuJoCo's refsafe
+           allows at sim.substeps 1; b = 15000/s with d = 0.2) flip it only below ~0.002
+           rad/s, where the ripple's own velocity swing (0.02 rad/s) reverses a Coulomb
+           friction anyway. The impedance
+           d (solimpfriction, flat) sets the damping that regularises the step at rest,
+           2 H / ((1 - d) timeconst): 3750 N m s/rad (0.25 N m at 7e-5 rad/s) at d = 0.2,
+           the least this timeconst allows being 3000; MuJoCo's default 0.9 makes it 30000,
+           and the joint then sticks within one encoder count under the position loop. -->
       <joint name="pitch" type="hinge" pos="0 0 0" axis="0 -1 0"
-             armature="0.9694454" damping="0.25" frictionloss="0.25"/>
+             armature="0.9694454" damping="0.25" frictionloss="0.25" solreffriction="0.000666666666666667 1" solimpfriction="0.2 0.2 0.001"/>
       <!-- Massless in A.4; MuJoCo needs a moving body to have some mass and inertia. -->
       <inertial pos="0 0 0" mass="1e-9" diaginertia="1e-12 1e-12 1e-12"/>
       <geom type="capsule" fromto="0 0 0 0 0 0.12" size="0.02" rgba="0.3 0.3 0.8 1"/>
 
       <body name="roll_link" pos="0 0 0.194">
         <joint name="roll" type="hinge" pos="0 0 0" axis="0 0 1"
-               armature="0.95744" damping="0.25" frictionloss="0.25"/>
+               armature="0.95744" damping="0.25" frictionloss="0.25" solreffriction="0.000666666666666667 1" solimpfriction="0.2 0.2 0.001"/>
         <inertial pos="-4.303797468e-05 0 -0.07015875527" mass="1.896"
                   fullinertia="0.01023431113 0.01028209662 0.0007098214881 0 0.001343254554 0"/>
         <geom type="cylinder" pos="0 0 -0.099" size="0.039 0.0235" rgba="0.2 0.2 0.2 1"/>

@@ -47,9 +47,10 @@ TEST(CliMujoco, TrainingAndStationaryEstimateMeetTheIssue) {
 // Issue 17: the rig's own configs on the MuJoCo plant (config/plants/mujoco.yaml: the arm
 // in MuJoCo behind the rig-like sensor path), composed as on the rig-like plant: training,
 // then each task loading the trained model with its experiment. Every cell of the README's
-// MuJoCo column is checked here at its must, the measured value in the comment; two are past
-// their musts (friction joint 1, dynamic residual RMS y), held here to what was measured so
-// that they cannot get worse, and asserted at the must by the KnownMiss_ test below.
+// MuJoCo column is checked here at its must, the measured value in the comment; one is past
+// its must (friction joint 1), held here to what was measured so that it cannot get worse,
+// and asserted at the must by the KnownMiss_ test below. The dynamic residual RMS is held to
+// issue 28's 0.8 N per axis, below its must of 1.0 N.
 struct MujocoRig {
   TempDir dir;
   std::string plant = " --config config/plants/mujoco.yaml";
@@ -94,11 +95,13 @@ TEST(CliMujoco, RigConfigsOnTheMujocoPlant) {
   MujocoRig rig;
   const YAML::Node s = rig.run("train", "train");
   ASSERT_TRUE(s.IsMap());
-  for (const char* k : {"a1", "a3", "a8", "a9"}) {  // +0.04 / +0.05 / -0.07 / +1.41 %
+  for (const char* k : {"a1", "a3", "a8", "a9"}) {  // -0.70 / -0.67 / -0.02 / +1.53 %
     EXPECT_LE(std::abs(s["significant_error_controller_units_pct"][k].as<double>()), 10.0) << k;
   }
-  // Friction outside the stiction band: 11.04 / 6.46 % of peak. Joint 1 is a known miss
-  // (must 10 %): held to the README's 11.0 plus half its last digit.
+  // Friction outside the stiction band: 13.21 / 8.08 % of peak since the model's frictionloss
+  // opposes the velocity (issue 28, solreffriction; 11.04 / 6.46 % before). Joint 1 is a
+  // known miss (must 10 %), held to the README's earlier 11.0 plus half its last digit: not
+  // raised for the changed plant, so this line now fails at 13.21 % (docs/mujoco.md).
   const YAML::Node fr = s["friction_outside_stiction_band"]["error_pct_of_peak"];
   EXPECT_LE(at(fr, 0), 11.05);
   EXPECT_LE(at(fr, 1), 10.0);
@@ -106,26 +109,27 @@ TEST(CliMujoco, RigConfigsOnTheMujocoPlant) {
   ASSERT_TRUE(v.IsMap());
   EXPECT_EQ(v["samples"].as<double>(), 120000.0);
   for (int i = 0; i < 2; ++i) {
-    EXPECT_LE(at(v["torque_rms_error_lowpass_pct"], i), 10.0) << "joint " << i + 1;  // 2.4 / 8.3 %
-    // Unfiltered, reported (25.0 / 32.5 %): the train-gain command's chatter above 20 Hz.
+    EXPECT_LE(at(v["torque_rms_error_lowpass_pct"], i), 10.0) << "joint " << i + 1;  // 3.1 / 6.6 %
+    // Unfiltered, reported (25.0 / 32.2 %): the train-gain command's chatter above 20 Hz.
     EXPECT_GT(at(v["torque_rms_error_pct"], i), at(v["torque_rms_error_lowpass_pct"], i)) << "joint " << i + 1;
   }
   EXPECT_EQ(s["collision"]["count"].as<int>() + s["collision"]["contacts"].as<int>(), 0);
-  // Stationary: main max 1.8 / 3.3 / 2.4 N, RMS <= 0.48 N, zero-force <= 0.16 N; observer
-  // RMS <= 0.42 N, 7.6 ms; six of the seven pushes are contacts, all six past the collision
+  // Stationary: main max 1.8 / 3.3 / 2.3 N, RMS <= 0.52 N, zero-force <= 0.16 N; observer
+  // RMS <= 0.46 N, 7.9 ms; six of the seven pushes are contacts, all six past the collision
   // thresholds.
   expectEstimate(rig.run("estimate", "estimate", "config/experiments/estimate_pushes.yaml"), 7.0, {1.0, 1.0, 1.0}, 6,
                  6);
-  // Dynamic: main max 2.5 / 3.8 / 2.7 N, RMS 0.49 / 1.01 / 0.76 N, zero-force <= 0.89 N;
-  // observer RMS <= 0.96 N, 6.1 ms. RMS y is a known miss (must 1.0 N): held to 1.01 N plus
-  // half its last digit.
+  // Dynamic: main max 2.0 / 3.1 / 2.4 N, RMS 0.38 / 0.52 / 0.36 N, zero-force <= 0.34 N;
+  // observer RMS <= 0.37 N, 7.5 ms. Before the model's frictionloss opposed the velocity
+  // (issue 28): RMS 0.49 / 1.01 / 0.76 N, the y axis past its must of 1.0 N. Held to the
+  // issue's 0.8 N.
   expectEstimate(rig.run("dynamic", "estimate_dynamic", "config/experiments/estimate_dynamic_pushes.yaml"), 10.0,
-                 {1.0, 1.015, 1.0}, 7, 7);
+                 {0.8, 0.8, 0.8}, 7, 7);
   const YAML::Node comp = rig.run("compliance", "compliance", "config/experiments/compliance_push.yaml");
   ASSERT_TRUE(comp.IsMap());
   const YAML::Node c = comp["compliance"];
   ASSERT_EQ(c["pushes"].size(), 1u);
-  EXPECT_LE(std::abs(c["pushes"][0]["deflection_error_pct"].as<double>()), 15.0);  // -5.9 %
+  EXPECT_LE(std::abs(c["pushes"][0]["deflection_error_pct"].as<double>()), 15.0);  // -8.0 %
   EXPECT_LE(c["no_push_drift_m"].as<double>(), 0.002);                             // 0.005 mm
   EXPECT_EQ(c["no_push_window_s"].as<double>(), 60.0);
   EXPECT_FALSE(c["no_push_limit_cycle"]["limit_cycle"].as<bool>());
@@ -133,19 +137,17 @@ TEST(CliMujoco, RigConfigsOnTheMujocoPlant) {
   EXPECT_EQ(comp["collision"]["would_react"].as<int>(), 0);
 }
 
-// The two musts the MuJoCo column misses (README): friction joint 1 outside the stiction
-// band <= 10 % of peak (11.04 %), dynamic residual RMS y <= 1.0 N (1.009 N). A known miss:
-// CTest label known_miss, outside the pass/fail set.
-TEST(CliMujoco, KnownMiss_RigConfigsOnTheMujocoPlantFrictionWithin10pctAndDynamicRmsWithin1N) {
+// The must the MuJoCo column misses (README): friction joint 1 outside the stiction band
+// <= 10 % of peak (13.21 %; the dynamic residual RMS, 1.009 N on y until issue 28, meets its
+// must and is held at 0.8 N above). A known miss: CTest label known_miss, outside the
+// pass/fail set.
+TEST(CliMujoco, KnownMiss_RigConfigsOnTheMujocoPlantFrictionWithin10pct) {
   MujocoRig rig;
   const YAML::Node s = rig.run("train", "train");
   ASSERT_TRUE(s.IsMap());
   for (int i = 0; i < 2; ++i) {
     EXPECT_LE(at(s["friction_outside_stiction_band"]["error_pct_of_peak"], i), 10.0) << "joint " << i + 1;
   }
-  const YAML::Node d = rig.run("dynamic", "estimate_dynamic", "config/experiments/estimate_dynamic_pushes.yaml");
-  ASSERT_TRUE(d.IsMap());
-  for (int k = 0; k < 3; ++k) EXPECT_LE(at(d["force_estimate"]["truth"]["main"]["rms_n"], k), 1.0) << "axis " << k;
 }
 
 // Issue 18: armd reads the MJCF and what it references itself, as regular files within
@@ -204,7 +206,7 @@ TEST(CliMujoco, BrokenModelIsAConfigErrorNamingTheFileAndMovesNothing) {
 
 // Issue 19: the MuJoCo wall box across the (4-9) path, its contact computed by MuJoCo.
 // Without the reflex the test gains press into it (200 N, then the safety stop); with it
-// the arm stops 3.7 ms after first touch at 17.6 N. Free tracking detects nothing.
+// the arm stops 3.7 ms after first touch at 18.1 N. Free tracking detects nothing.
 TEST(CliMujoco, TheCollisionReflexStopsAtARealObstacle) {
   TempDir dir;
   const auto off = runArmdBinary("--config config/mujoco_collision.yaml --set collision.enabled=false --log-dir " +

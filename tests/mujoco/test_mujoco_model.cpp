@@ -1,8 +1,10 @@
 // armd's model of the arm against MuJoCo's, on config/mujoco/pitch_roll.xml with friction
 // off: inverse dynamics, inertia, gravity, tool-point kinematics, Jacobian and the JR3
-// frame at random states (issue 12). Nothing here is armd's own plant.
+// frame at random states (issue 12); and with friction on, that the joints' frictionloss
+// opposes the velocity (issue 28). Nothing here is armd's own plant.
 #include <gtest/gtest.h>
 
+#include <initializer_list>
 #include <tuple>
 
 #include <Eigen/Geometry>
@@ -137,6 +139,66 @@ TEST(MujocoModel, InertiaGravityAndCoriolisMatchTermByTerm) {
   EXPECT_LE(worst_h, kRelTol);
   EXPECT_LE(worst_g, kRelTol);
   EXPECT_LE(worst_c, kRelTol);
+}
+
+// Issue 28 ("Elsewhere"): MuJoCo's frictionloss is a soft constraint on the acceleration;
+// its force opposes qacc_unconstrained + b qvel, b = 2 / (dmax timeconst), not qvel alone.
+// The rig's test gains make a ~250 Hz command ripple of ~25 N m RMS (on either plant); at
+// MuJoCo's default solref (0.02 s, b = 105/s) a 10-30 N m swing then turned the friction
+// along the motion up to 0.1-0.3 rad/s, and along (4-9) the joints felt 0.03-0.08 of the
+// 0.25 N m on average: a 0.2 N m residual (0.8 N on y) that no model of friction can
+// follow. A Coulomb friction opposes the velocity; the ripple's own velocity swing
+// (~0.02 rad/s) reverses it only below that. Held here at the control rate's step
+// (armd sets timestep = 1 / (rate_hz substeps)): for |qvel| >= 0.01 rad/s and an extra
+// torque of up to 30 N m either way the friction is -frictionloss sign(qvel), and at the
+// default solref it is not (so this test can tell the two).
+TEST(MujocoModel, FrictionlossOpposesTheVelocityUnderTheTestGainsRipple) {
+  ModelPtr model = loadModel(modelPath());
+  const ArmLayout arm = describeArm(model.get(), modelPath());
+  mjModel* m = model.get();
+  m->opt.integrator = mjINT_RK4;
+  m->opt.timestep = 1.0 / 3000.0;  // the rig configs' run.rate_hz, sim.substeps 1
+  m->opt.disableflags |= mjDSBL_CONTACT;
+  DataPtr data{mj_makeData(m)};
+  mjData* d = data.get();
+  const int dofs[kJoints] = {arm.pitch_dof, arm.roll_dof};
+  // Friction of joint `j` at velocity v with `extra` N m on top of what cancels the bias.
+  auto friction = [&](int j, double v, double extra) {
+    mj_resetData(m, d);
+    d->qpos[arm.pitch_dof] = -0.6;  // the (4-9) test's origin
+    d->qpos[arm.roll_dof] = -M_PI + 0.3;
+    d->qvel[dofs[j]] = v;
+    mj_forward(m, d);
+    for (int k = 0; k < m->nv; ++k) d->qfrc_applied[k] = d->qfrc_bias[k];
+    d->qfrc_applied[dofs[j]] += extra;
+    mj_forward(m, d);
+    return d->qfrc_constraint[dofs[j]];
+  };
+  int wrong_way = 0, cases = 0;
+  for (int j = 0; j < kJoints; ++j) {
+    const double fl = arm.frictionloss_nm[j];
+    ASSERT_GT(fl, 0.0);
+    for (double v : {0.01, 0.02, 0.05, 0.1, 0.2, 0.3}) {
+      for (double sign : {1.0, -1.0}) {
+        for (double extra : {-30.0, -10.0, -3.0, 0.0, 3.0, 10.0, 30.0}) {
+          const double f = friction(j, sign * v, extra);
+          EXPECT_NEAR(f, -sign * fl, 1e-9 * fl) << "joint " << j + 1 << " v " << sign * v << " extra " << extra;
+          ++cases;
+        }
+      }
+    }
+    // MuJoCo's default solref and solimp (what the file had before): many the wrong way.
+    const mjtNum solref[mjNREF] = {0.02, 1.0}, solimp[mjNIMP] = {0.9, 0.95, 0.001, 0.5, 2.0};
+    for (int k = 0; k < mjNREF; ++k) m->dof_solref[mjNREF * dofs[j] + k] = solref[k];
+    for (int k = 0; k < mjNIMP; ++k) m->dof_solimp[mjNIMP * dofs[j] + k] = solimp[k];
+    for (double v : {0.01, 0.02, 0.05, 0.1, 0.2, 0.3}) {
+      for (double extra : {-30.0, -10.0}) wrong_way += friction(j, v, extra) > 0.0 ? 1 : 0;
+    }
+  }
+  EXPECT_EQ(cases, 2 * 6 * 2 * 7);
+  // At 0.02 s, per joint: along the motion at 0.01-0.05 rad/s under -10 N m, 0.01-0.2 rad/s
+  // under -30 N m (8 of the 12).
+  EXPECT_EQ(wrong_way, 16);
 }
 
 TEST(MujocoModel, ToolPointKinematicsJacobianAndSensorFrameMatch) {
