@@ -480,13 +480,17 @@ void ControlCycle::control(CycleFrame* f) noexcept {
 }
 
 // The dither (controller.dither) serves the estimators in a planned test hold: never in
-// training, in an operator hold or retrain (an override), or without an estimator.
+// training, in an operator hold or retrain (an override), or without an estimator, and not
+// where every joint's hinge terms follow the path (it leaves those joints out, so nothing
+// would be dithered: summary.json's dither.cycles stays 0).
 bool ControlCycle::dithered(const CycleFrame& f) const noexcept {
   const DitherSettings& dither = config_.controller.dither;
   const PhaseSpec& phase = *f.traj.spec;
   const bool dithered_phase = phase.type == PhaseType::kHold || (dither.moving && phase.type == PhaseType::kSinusoids);
+  const bool some_joint_dithers = !(controller_.hinge(0).followsPath() && controller_.hinge(1).followsPath());
   return dithered_phase && f.reference.gains == ControlMode::kTest && !f.reference.adapt && config_.estimator.enabled &&
-         !trajectory_.overrideActive() && (dither.amplitude_nm.maxCoeff() > 0.0 || dither.hinge_fraction > 0.0);
+         !trajectory_.overrideActive() && (dither.amplitude_nm.maxCoeff() > 0.0 || dither.hinge_fraction > 0.0) &&
+         some_joint_dithers;
 }
 
 void ControlCycle::streamCompliance(const DesiredState& nominal, bool active) noexcept {

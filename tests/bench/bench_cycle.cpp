@@ -177,7 +177,7 @@ class LinearHistogramBefore27 {
 template <typename Histogram>
 void BM_CyclePlantExcludedWithLoopHistograms(benchmark::State& state) {
   LoadedConfig loaded = trainingConfig();
-  ReplayHal hal;
+  sim::SimBackend hal(sim::readSimSettings(simSection(loaded), loaded.config));
   SpscQueue<ControlRecord> control_queue(1 << 14);
   SpscQueue<ParamsRecord> params_queue(64);
   ControlCycle cycle(loaded.config, hal, control_queue, params_queue);
@@ -308,9 +308,10 @@ BENCHMARK(BM_CyclePlantExcludedWithEstimators);
 // Issue 28's cost line: the rig's training cycle with both estimators (config/train.yaml
 // composed with config/plants/rig_like_lugre.yaml, estimator on), with the velocity-only
 // hinge terms and with the path model as `armd identify --presliding` writes it for that
-// plant (presliding 5e-5 / 1e-4 rad, law on the nominal path). The replayed joint 1
-// alternates by one encoder count every cycle, so the direction state is updated, exp()
-// included, on every cycle: the model's worst case.
+// plant (presliding 5e-5 / 1e-4 rad, law on the nominal path), on the simulated LuGre
+// plant with its JR3: the same plant work in both, so their difference is the model's
+// cost (the direction states of both paths updated, exp() included, on every cycle the
+// joints move).
 void runRigCycleBenchmark(benchmark::State& state, bool path_model) {
   std::vector<std::string> sets = {"estimator.enabled=true"};
   if (path_model) {
@@ -320,7 +321,7 @@ void runRigCycleBenchmark(benchmark::State& state, bool path_model) {
   const std::string dir = std::string(ARMD_SOURCE_DIR) + "/config/";
   LoadedConfig loaded;
   loadConfig({dir + "train.yaml", dir + "plants/rig_like_lugre.yaml"}, sets, &loaded);
-  ReplayHal hal;
+  sim::SimBackend hal(sim::readSimSettings(simSection(loaded), loaded.config));
   SpscQueue<ControlRecord> control_queue(1 << 14);
   SpscQueue<ParamsRecord> params_queue(64);
   ControlCycle cycle(loaded.config, hal, control_queue, params_queue);
@@ -329,10 +330,12 @@ void runRigCycleBenchmark(benchmark::State& state, bool path_model) {
   cycle.start();
   Percentiles pct(2000000);
   std::uint64_t n = 0;
+  bool stopped = false;
   for (auto _ : state) {
     const double t0 = nowNs();
     const CycleStatus s = cycle.step();
     pct.add(nowNs() - t0);
+    stopped |= s != CycleStatus::kRunning;
     benchmark::DoNotOptimize(s);
     if ((++n & 1023) == 0) {
       state.PauseTiming();
@@ -345,6 +348,7 @@ void runRigCycleBenchmark(benchmark::State& state, bool path_model) {
       state.ResumeTiming();
     }
   }
+  if (stopped) state.SkipWithError(cycle.stats().fault_what);  // it would time a stopped cycle
   pct.publish(state);
 }
 void BM_RigCycleWithEstimatorsVelocityOnlyHinge(benchmark::State& state) { runRigCycleBenchmark(state, false); }
