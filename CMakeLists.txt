@@ -49,6 +49,7 @@ add_library(armd_core STATIC
   src/core/fts_processing.cpp
   src/core/admittance.cpp
   src/core/pitch_roll_bodies.cpp
+  src/core/torque_scale.cpp
 )
 target_include_directories(armd_core PUBLIC include)
 target_link_libraries(armd_core PUBLIC Eigen3::Eigen)

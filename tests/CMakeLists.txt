@@ -24,6 +24,7 @@ add_executable(armd_core_tests
   core/test_admittance.cpp
   core/test_collision_detector.cpp
   core/test_control_law.cpp
+  core/test_torque_scale.cpp
 )
 target_link_libraries(armd_core_tests PRIVATE armd_core GTest::gtest GTest::gtest_main)
 target_compile_definitions(armd_core_tests PRIVATE ARMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

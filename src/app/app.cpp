@@ -182,6 +182,13 @@ void prepare(const CliOptions& options, RunContext* ctx) {
     const std::string indefinite = modelInertiaNotPositive(cfg.arm, probe.aHat());  // issue 29: a1 = a3 = -50
     if (!indefinite.empty()) throw ConfigError(cfg.params.load + ": a_hat: " + indefinite);
     ctx->has_learned = true;
+    // The model's JR3 calibration (issue 28 item 6) unless the configuration sets its own.
+    EstimatorSettings& est = ctx->loaded.config.estimator;
+    if (ctx->learned.torque_scale_calibrated && !est.torque_scale_calibrated) {
+      est.torque_scale_calibrated = true;
+      est.torque_scale = ctx->learned.torque_scale;
+      est.torque_scale_source = cfg.params.load;
+    }
   }
   ctx->log_dir = options.log_dir.empty() ? cfg.run.log_dir : options.log_dir;
   const std::string unsafe = unsafeTextReason(ctx->log_dir);
@@ -301,8 +308,10 @@ std::string saveLearned(const RunContext& ctx, const ControlCycle& cycle, const 
                         int signal_number, LogDirectory& dir) {
   const Config& cfg = ctx.loaded.config;
   const double trained_s = static_cast<double>(cycle.stats().adapting_cycles) / cfg.run.rate_hz;
-  const LearnedParams learned = captureLearnedParams(cycle.controller(), cfg.source_file,
-                                                     trained_s + (ctx.has_learned ? ctx.learned.trained_s : 0.0));
+  LearnedParams learned = captureLearnedParams(cycle.controller(), cfg.source_file,
+                                               trained_s + (ctx.has_learned ? ctx.learned.trained_s : 0.0));
+  learned.torque_scale_calibrated = cfg.estimator.torque_scale_calibrated;  // beside the friction parameters
+  learned.torque_scale = cfg.estimator.torque_scale;
   const bool clean_stop = verdict.exit_code == kExitCompleted || (signal_number != 0 && cfg.params.save_on_stop);
   const std::string name = clean_stop ? "learned_params.yaml" : "learned_params_at_fault.yaml";
   std::string error;
@@ -475,6 +484,15 @@ int runArmd(const CliOptions& options) {
     return kExitInternal;
   }
   logPlan(ctx.plan);
+  const EstimatorSettings& est = ctx.loaded.config.estimator;
+  if (est.enabled && !est.torque_scale_calibrated) {
+    std::fprintf(stderr,
+                 "armd: estimator.torque_scale: uncalibrated: the force estimates carry the motors' torque-constant "
+                 "error as a scale (no JR3 calibration in the configuration or in params.load; docs/rig.md 3a)\n");
+  } else if (est.enabled) {
+    spdlog::info("estimator.torque_scale {} / {} (JR3 calibration, {})", est.torque_scale[0], est.torque_scale[1],
+                 est.torque_scale_source);
+  }
   if (pendingSignal() != 0) {
     spdlog::warn("stopped by signal {} before the run started; nothing was moved or written", pendingSignal());
     return signalExitCode(pendingSignal());

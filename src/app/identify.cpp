@@ -11,6 +11,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -25,6 +26,8 @@
 #include <vector>
 
 #include "armd/app.hpp"
+#include "armd/core/kinematics.hpp"
+#include "armd/core/torque_scale.hpp"
 #include "derived_outputs.hpp"
 #include "armd/identify/identification.hpp"
 #include "armd/identify/presliding.hpp"
@@ -56,7 +59,9 @@ std::vector<std::string> splitCsv(const std::string& line) {
   return out;
 }
 
-double parseNumber(const std::string& text, const std::string& file, std::size_t line, const std::string& column) {
+double parseNumber(const std::string& text, const std::string& file, std::size_t line, const std::string& column,
+                   bool allow_nan = false) {
+  if (allow_nan && (text == "nan" || text == "NaN" || text == "-nan")) return std::numeric_limits<double>::quiet_NaN();
   char* end = nullptr;
   errno = 0;
   const double v = std::strtod(text.c_str(), &end);
@@ -68,9 +73,10 @@ double parseNumber(const std::string& text, const std::string& file, std::size_t
 }
 
 // Selected columns of a CSV file with a header row; every row must have the header's width.
+// allow_nan: a part that is off logs NaN (docs/log_formats.md), read as NaN, not refused.
 class CsvColumns {
  public:
-  CsvColumns(const std::string& path, const std::vector<std::string>& wanted) : path_(path) {
+  CsvColumns(const std::string& path, const std::vector<std::string>& wanted, bool allow_nan = false) : path_(path) {
     std::ifstream in(path);
     if (!in) throw InputError{path + ": cannot be opened (" + std::strerror(errno) + ")"};
     std::string line;
@@ -95,7 +101,8 @@ class CsvColumns {
                          " fields, the header " + std::to_string(header.size())};
       }
       for (std::size_t k = 0; k < wanted.size(); ++k)
-        values_[k].push_back(parseNumber(cells[static_cast<std::size_t>(index[k])], path, line_no, wanted[k]));
+        values_[k].push_back(
+            parseNumber(cells[static_cast<std::size_t>(index[k])], path, line_no, wanted[k], allow_nan));
     }
     if (values_.empty() || values_[0].empty()) throw InputError{path + ": no data rows"};
   }
@@ -131,12 +138,23 @@ AdaptiveController frictionModel(const ControllerSettings& settings, const ident
   return c;
 }
 
+// The phase of hand pushes the torque scale is fitted on (config/identify_friction.yaml).
+constexpr const char* kTorqueScalePhase = "jr3_pushes";
+
+// The torque scale fitted (fitScale below), or why not.
+struct ScaleOutcome {
+  bool calibrated = false;
+  std::string reason;  // why not, where not calibrated
+  long period_samples = 0;
+  JointTorqueScale joint[kJoints];
+};
+
 // --presliding: each joint's presliding distance by the fit's residual over the candidates
 // (identify/presliding.hpp), printed, and written as RUN_DIR/friction.yaml: a config overlay
 // of controller.hinge.presliding_rad that the rig's training composes (docs/friction.md).
 int fitAndWritePresliding(const identify::ModelLayout& layout, const identify::LogSignals& log,
                           const identify::IdentifySettings& settings, const std::string& dir,
-                          const std::string& control_path) {
+                          const std::string& control_path, const ScaleOutcome& scale) {
   identify::PreslidingFit fit;
   std::string error;
   if (!identify::fitPresliding(layout, log, settings, identify::defaultPreslidingCandidates(), &fit, &error)) {
@@ -171,6 +189,18 @@ int fitAndWritePresliding(const identify::ModelLayout& layout, const identify::L
   const bool resolved = fit.best_rad.maxCoeff() > 0.0;
   text += "armd_config: 1\ncontroller:\n  hinge:\n    presliding_rad: [" + fmt("%.17g", fit.best_rad[0]) + ", " +
           fmt("%.17g", fit.best_rad[1]) + "]\n    feedforward: " + (resolved ? "desired" : "measured") + "\n";
+  // The JR3 calibration of the estimators' torque (issue 28 item 6), beside the friction:
+  // the training carries it into learned_params.yaml.
+  if (scale.calibrated) {
+    text += "# estimator.torque_scale: true Km / the controller's, fitted against the JR3 in the " +
+            std::string(kTorqueScalePhase) + " phase (std. error " + fmt("%.2g", scale.joint[0].ratio_std_error) +
+            " / " + fmt("%.2g", scale.joint[1].ratio_std_error) + ", R^2 " + fmt("%.4f", scale.joint[0].r_squared) +
+            " / " + fmt("%.4f", scale.joint[1].r_squared) + ")\nestimator:\n  torque_scale: [" +
+            fmt("%.6f", scale.joint[0].ratio) + ", " + fmt("%.6f", scale.joint[1].ratio) + "]\n";
+  } else {
+    text += "# estimator.torque_scale: not calibrated: " + scale.reason + "\n";
+    std::fprintf(stderr, "armd identify: the torque scale is uncalibrated: %s\n", scale.reason.c_str());
+  }
   const std::string out_path = dir + "/friction.yaml";
   if (!writeDerivedFile(dir, "friction.yaml", text, "armd identify", &error)) {
     std::fprintf(stderr, "armd identify: %s: not written\n", error.c_str());
@@ -194,8 +224,14 @@ struct LoadedRun {
   identify::LogSignals log;
   std::map<int, std::size_t> train_phase_rows, validate_phase_rows;
   Eigen::VectorXd x_adaptive;
+  // The torque scale's phase (kTorqueScalePhase; -1 none), its motion's period, and why the
+  // scale cannot be calibrated from this run ("" while it can).
+  int scale_phase = -1;
+  double scale_period_s = 0.0;
+  std::string scale_reason;
   const Config& cfg() const { return loaded.config; }
 };
+
 
 // effective_config.yaml: phases, lattices, hinge terms, the plant's truth. The learned-
 // parameter file it started from is not needed (and may have moved).
@@ -267,8 +303,8 @@ void segmentRows(LoadedRun* run) {
     if (phase < 0 || phase >= cfg.plan.count) continue;  // finished, or an operator override
     const PhaseSpec& spec = cfg.plan.phases[phase];
     // Training: the phases that adapt (PhaseSpec::adapts), while adaptation was on (not
-    // gated by a detected contact). Validation: validate: true.
-    if (spec.adapts() && run->control[2][i] != 0.0) {
+    // gated by a detected contact), but for the torque scale's pushes (loadCalibration). Validation: validate: true.
+    if (spec.adapts() && run->control[2][i] != 0.0 && cfg.phase_names[phase] != kTorqueScalePhase) {
       log.train[i] = true;
       ++run->train_phase_rows[phase];
     }
@@ -279,6 +315,84 @@ void segmentRows(LoadedRun* run) {
   }
   if (run->train_phase_rows.empty()) {
     throw InputError{run->control_path + ": no row of a training phase (an adapting phase of " + run->config_path + ")"};
+  }
+}
+
+// The sinusoids phase's period: that of its lowest frequency, which every other must divide.
+double phasePeriodS(const PhaseSpec& spec, const std::string& where) {
+  if (spec.type != PhaseType::kSinusoids) {
+    throw InputError{where + ": not a sinusoids phase: the torque scale's baseline is the same motion one period away"};
+  }
+  double f_min = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < kJoints; ++j)
+    for (int k = 0; k < spec.term_count[j]; ++k)
+      if (spec.terms[j][k].amplitude_rad != 0.0) f_min = std::min(f_min, spec.terms[j][k].frequency_hz);
+  if (!std::isfinite(f_min) || !(f_min > 0.0)) throw InputError{where + ": the arm does not move in it"};
+  const double period = 1.0 / f_min;
+  for (int j = 0; j < kJoints; ++j) {
+    for (int k = 0; k < spec.term_count[j]; ++k) {
+      const double m = spec.terms[j][k].frequency_hz * period;
+      if (spec.terms[j][k].amplitude_rad != 0.0 && std::abs(m - std::round(m)) > 1e-9 * std::max(1.0, m)) {
+        throw InputError{where + ": joint" + std::to_string(j + 1) + " frequency " + fmt("%g", spec.terms[j][k].frequency_hz) +
+                         " Hz is not a multiple of " + fmt("%g", f_min) +
+                         " Hz: the motion is not periodic, and the torque scale's baseline is the same motion one "
+                         "period away"};
+      }
+    }
+  }
+  return period;
+}
+
+// The torque scale's phase (issue 28 item 6): its rows, its period and, per row, the JR3's
+// joint torque J^T f (the cycle's Jacobian of the logged q) and |f|. Without the phase or
+// the JR3's data the run says why in scale_reason and no row is marked.
+void loadCalibration(LoadedRun* run) {
+  const Config& cfg = run->cfg();
+  for (int p = 0; p < cfg.plan.count; ++p)
+    if (cfg.phase_names[p] == kTorqueScalePhase) run->scale_phase = p;
+  if (run->scale_phase < 0) {
+    run->scale_reason = std::string("no phase named ") + kTorqueScalePhase + " in " + run->config_path +
+                        " (the JR3 pushes of config/identify_friction.yaml)";
+    return;
+  }
+  const std::string where =
+      run->config_path + ": trajectory.phases." + std::to_string(run->scale_phase) + " (" + kTorqueScalePhase + ")";
+  run->scale_period_s = phasePeriodS(cfg.plan.phases[run->scale_phase], where);
+  if (!cfg.fts.enabled) {
+    run->scale_reason = run->config_path + ": fts.enabled is false: no JR3 data";
+    return;
+  }
+  if (cfg.fts.processing.threshold_n > 0.0) {
+    run->scale_reason = run->config_path + ": fts.threshold_n is " + fmt("%g", cfg.fts.processing.threshold_n) +
+                        " N: the logged JR3 force has its components below it set to 0; the calibration needs 0 "
+                        "(config/identify_friction.yaml)";
+    return;
+  }
+  const CsvColumns f(run->control_path, {"f_sensor_x_n", "f_sensor_y_n", "f_sensor_z_n"}, true);
+  const std::size_t n = run->rows;
+  identify::LogSignals& log = run->log;
+  log.calibrate.assign(n, false);
+  log.force_n.assign(n, 0.0);
+  for (int j = 0; j < kJoints; ++j) log.external_nm[j].assign(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (static_cast<int>(run->control[1][i]) != run->scale_phase) continue;
+    const Vec3 force(f[0][i], f[1][i], f[2][i]);
+    if (!force.allFinite()) {
+      run->scale_reason = run->control_path + ": line " + std::to_string(i + 2) + ": f_sensor_*_n is NaN in the " +
+                          kTorqueScalePhase + " phase: no JR3 data";
+      log.calibrate.clear();
+      return;
+    }
+    const Mat32 jac = translationalJacobian(cfg.arm.links, JointAngles(Vec2(log.q[0][i], log.q[1][i])));
+    const Vec2 tau = jac.transpose() * force;  // (3-5)'s torque of the force
+    log.external_nm[0][i] = tau[0];
+    log.external_nm[1][i] = tau[1];
+    log.force_n[i] = force.norm();
+    log.calibrate[i] = true;
+  }
+  if (std::find(log.calibrate.begin(), log.calibrate.end(), true) == log.calibrate.end()) {
+    run->scale_reason = run->control_path + ": no row of the " + std::string(kTorqueScalePhase) + " phase";
+    log.calibrate.clear();
   }
 }
 
@@ -481,9 +595,103 @@ Json reportTorqueRms(const LoadedRun& run, const Fit& fit, Json* training) {
   return validation;
 }
 
+// The torque scale (issue 28 item 6, core/torque_scale.hpp): the identified model's residual
+// (model - torque, the estimators' sign) on the jr3_pushes samples against J^T f_JR3, per
+// joint through the origin, each pushed sample against the free one a period away.
+ScaleOutcome fitScale(const LoadedRun& run, const Fit& fit) {
+  ScaleOutcome s;
+  s.reason = run.scale_reason;
+  if (run.log.calibrate.empty()) return s;
+  const identify::Identification& id = fit.id;
+  const Eigen::Index nc = static_cast<Eigen::Index>(id.calibrate_samples.size());
+  const double period = run.scale_period_s * run.log.rate_hz / id.decimation;  // in the fit's samples
+  if (std::abs(period - std::round(period)) > 1e-6) {
+    s.reason = std::string("the ") + kTorqueScalePhase + " phase's period " + fmt("%g", run.scale_period_s) +
+               " s is not a whole number of the fit's samples (every " + std::to_string(id.decimation) + "th at " +
+               fmt("%g", run.log.rate_hz) + " Hz): choose --fit-rate-hz so that it is";
+    return s;
+  }
+  s.period_samples = std::lround(period);
+  // The series on the fit's grid (every decimation-th log row), NaN where not a usable sample.
+  const Eigen::Index grid = static_cast<Eigen::Index>(run.rows) / id.decimation + 1;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  Eigen::VectorXd residual[kJoints], external[kJoints], speed[kJoints];
+  Eigen::VectorXd force = Eigen::VectorXd::Constant(grid, nan);
+  for (int j = 0; j < kJoints; ++j) {
+    residual[j] = external[j] = speed[j] = Eigen::VectorXd::Constant(grid, nan);
+    const Eigen::VectorXd r = id.w_calibrate.middleRows(j * nc, nc) * fit.id.wls.x - id.tau_calibrate.segment(j * nc, nc);
+    for (Eigen::Index m = 0; m < nc; ++m) {
+      const Eigen::Index k = static_cast<Eigen::Index>(id.calibrate_samples[static_cast<std::size_t>(m)]) / id.decimation;
+      residual[j][k] = r[m];
+      external[j][k] = id.external_calibrate[j][m];
+      speed[j][k] = id.speed_calibrate[j][m];
+      force[k] = id.force_calibrate[m];
+    }
+  }
+  const TorqueScaleSettings settings;
+  s.calibrated = true;
+  for (int j = 0; j < kJoints; ++j) {
+    s.joint[j] = fitJointTorqueScale(residual[j], external[j], force, speed[j], s.period_samples, 1, settings);
+    if (s.joint[j].status != TorqueScaleStatus::kOk && s.calibrated) {
+      s.calibrated = false;
+      s.reason = run.control_path + ", phase " + kTorqueScalePhase + ": joint " + std::to_string(j + 1) + ": " +
+                 torqueScaleProblem(s.joint[j].status);
+    }
+  }
+  return s;
+}
+
+void printScale(const LoadedRun& run, const Fit& fit, const ScaleOutcome& s) {
+  std::printf("\n  torque scale (true Km / the controller's, against the JR3; phase %s):\n", kTorqueScalePhase);
+  if (run.log.calibrate.empty()) {
+    std::printf("    not calibrated: %s\n", s.reason.c_str());
+    return;
+  }
+  std::printf("    period %g s (%ld fit samples); %s\n", run.scale_period_s, s.period_samples,
+              s.calibrated ? "calibrated" : ("not calibrated: " + s.reason).c_str());
+  std::printf("    %6s %10s %10s %8s %7s %12s %10s %9s\n", "joint", "ratio", "std.err", "R^2", "pairs", "push RMS N m",
+              "truth", "err %");
+  for (int j = 0; j < kJoints; ++j) {
+    const JointTorqueScale& k = s.joint[j];
+    const bool ok = k.status == TorqueScaleStatus::kOk;
+    const double truth = run.truth ? fit.ratio[j] : std::nan("");
+    std::printf("    %6d %10s %10s %8s %7d %12s %10s %9s\n", j + 1, ok ? fmt("%.5f", k.ratio).c_str() : "-",
+                ok ? fmt("%.5f", k.ratio_std_error).c_str() : "-", fmt("%.5f", k.r_squared).c_str(), k.samples,
+                fmt("%.3f", k.push_rms_nm).c_str(), fmt("%.5f", truth).c_str(),
+                ok ? fmt("%+.3f", pct(k.ratio, truth)).c_str() : "-");
+  }
+}
+
+Json scaleJson(const LoadedRun& run, const Fit& fit, const ScaleOutcome& s) {
+  Json j;
+  j["phase"] = run.scale_phase >= 0 ? Json(kTorqueScalePhase) : Json(nullptr);
+  j["calibrated"] = s.calibrated;
+  j["reason"] = s.calibrated ? Json(nullptr) : Json(s.reason);
+  j["period_s"] = run.scale_phase >= 0 ? Json(run.scale_period_s) : Json(nullptr);
+  Json ratio = Json::array(), se = Json::array(), r2 = Json::array(), pairs = Json::array(), push = Json::array(),
+       status = Json::array();
+  for (const JointTorqueScale& k : s.joint) {
+    const bool ok = k.status == TorqueScaleStatus::kOk;
+    ratio.push_back(ok ? Json(k.ratio) : Json(nullptr));
+    se.push_back(ok ? Json(k.ratio_std_error) : Json(nullptr));
+    r2.push_back(k.samples > 1 ? number(k.r_squared) : Json(nullptr));
+    pairs.push_back(k.samples);
+    push.push_back(number(k.push_rms_nm));
+    status.push_back(ok ? "ok" : torqueScaleProblem(k.status));
+  }
+  j["ratio"] = ratio;
+  j["std_error"] = se;
+  j["r_squared"] = r2;
+  j["pairs"] = pairs;
+  j["push_rms_nm"] = push;
+  j["status"] = status;
+  j["truth"] = run.truth ? Json{fit.ratio[0], fit.ratio[1]} : Json(nullptr);
+  return j;
+}
+
 // identified.json's keys (docs/identify.md): the settings, the fit, both models.
 Json identifiedJson(const LoadedRun& run, const Fit& fit, const Json& friction, const Json& training,
-                    const Json& validation) {
+                    const Json& validation, const Json& scale) {
   const identify::Identification& id = fit.id;
   const identify::WlsResult& r = id.wls;
   const identify::ModelLayout& layout = run.layout;
@@ -540,6 +748,7 @@ Json identifiedJson(const LoadedRun& run, const Fit& fit, const Json& friction, 
   j["friction"] = friction;
   j["training_torque_rms_nm"] = training;
   j["validation"] = validation;
+  j["torque_scale"] = scale;
   return j;
 }
 
@@ -562,6 +771,7 @@ int identifyRun(const CliOptions& o) {
   loadRunConfig(&run);
   loadControl(&run);
   segmentRows(&run);
+  loadCalibration(&run);
   loadAdaptive(&run);
 
   Fit fit;
@@ -584,14 +794,18 @@ int identifyRun(const CliOptions& o) {
   const Json friction = reportFriction(run, fit);
   Json training;
   const Json validation = reportTorqueRms(run, fit, &training);
-  const Json j = identifiedJson(run, fit, friction, training, validation);
+  const ScaleOutcome scale = fitScale(run, fit);
+  printScale(run, fit, scale);
+  const Json j = identifiedJson(run, fit, friction, training, validation, scaleJson(run, fit, scale));
   const std::string out_path = run.dir + "/identified.json";
   if (!writeDerivedFile(run.dir, "identified.json", j.dump(2) + "\n", "armd identify", &error)) {
     std::fprintf(stderr, "armd identify: %s: not written\n", error.c_str());
     return kExitOutput;
   }
   std::printf("\n  written: %s\n", out_path.c_str());
-  if (o.identify_presliding) return fitAndWritePresliding(run.layout, run.log, fit.settings, run.dir, run.control_path);
+  if (o.identify_presliding) {
+    return fitAndWritePresliding(run.layout, run.log, fit.settings, run.dir, run.control_path, scale);
+  }
   return kExitCompleted;
 }
 

@@ -168,6 +168,19 @@ Json forceEstimateJson(const RunSummaryInputs& in) {
   return j;
 }
 
+// estimator.torque_scale (issue 28 item 6): calibrated against the JR3 or not, where from;
+// a simulated plant's truth beside it (true Km / the controller's, never used by the run).
+Json torqueScaleJson(const RunSummaryInputs& in) {
+  const EstimatorSettings& est = in.cfg.estimator;
+  Json j;
+  j["calibrated"] = est.torque_scale_calibrated;
+  j["value"] = {est.torque_scale[0], est.torque_scale[1]};
+  j["source"] = est.torque_scale_calibrated ? Json(est.torque_scale_source) : Json(nullptr);
+  j["truth"] = in.truth != nullptr ? Json{in.truth->torque_constant_ratio[0], in.truth->torque_constant_ratio[1]}
+                                   : Json(nullptr);
+  return j;
+}
+
 ComplianceScore complianceScore(const RunSummaryInputs& in) {
   const std::vector<PushWindow> no_pushes;
   const std::vector<PushWindow>& pushes = in.truth ? in.truth->pushes : no_pushes;
@@ -475,6 +488,7 @@ std::string summaryJson(const RunSummaryInputs& in) {
   s["tracking_rms_rad"] = rms;
   s["tracking_max_rad"] = mx;
   s["force_estimate"] = forceEstimateJson(in);
+  s["torque_scale"] = torqueScaleJson(in);
   if (in.cfg.compliance.enabled) s["compliance"] = complianceJson(in);
   s["collision"] = collisionJson(in);
   s["excitation"] = excitationJson(in.plan);

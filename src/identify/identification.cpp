@@ -302,6 +302,11 @@ bool checkInputs(const LogSignals& log, std::string* error) {
     *error = "the positions, torques, phase masks and segments have different lengths";
     return false;
   }
+  if (!log.calibrate.empty() && (log.calibrate.size() != n || log.external_nm[0].size() != n ||
+                                 log.external_nm[1].size() != n || log.force_n.size() != n)) {
+    *error = "the calibration mask, the JR3's joint torques and its force have different lengths from the positions";
+    return false;
+  }
   if (!(log.rate_hz > 0.0)) {
     *error = "log rate " + std::to_string(log.rate_hz) + " Hz is not positive";
     return false;
@@ -312,6 +317,7 @@ bool checkInputs(const LogSignals& log, std::string* error) {
 // The filtered state and torque, each segment filtered on its own (zeros elsewhere).
 struct FilteredLog {
   std::vector<double> q[kJoints], dq[kJoints], ddq[kJoints], tau[kJoints];
+  std::vector<double> external[kJoints], force;  // with a calibration phase only
 };
 
 // f(slice) on each usable segment's samples, written back in place; the rest left 0.
@@ -337,7 +343,9 @@ FilteredLog filterLog(const SosCoefficients& sos, const LogSignals& log, const s
     f.dq[j] = perSegment(segments, f.q[j], diff);
     f.ddq[j] = perSegment(segments, f.dq[j], diff);
     f.tau[j] = perSegment(segments, log.tau[j], lowpass);
+    if (!log.calibrate.empty()) f.external[j] = perSegment(segments, log.external_nm[j], lowpass);
   }
+  if (!log.calibrate.empty()) f.force = perSegment(segments, log.force_n, lowpass);
   return f;
 }
 
@@ -347,12 +355,14 @@ bool selectSamples(const LogSignals& log, const std::vector<Segment>& segments, 
                    std::vector<std::size_t> train_idx[kJoints], std::vector<std::size_t>* val_idx,
                    Identification* out, std::string* error) {
   const auto every = static_cast<std::size_t>(out->decimation);
+  out->calibrate_samples.clear();
   for (const Segment& seg : segments) {
     for (std::size_t i = seg.begin + edge; i + edge < seg.end; ++i) {
       if (i % every != 0) continue;
       for (int j = 0; j < kJoints; ++j)
         if (log.train[i]) train_idx[j].push_back(i);
       if (log.validate[i]) val_idx->push_back(i);
+      if (!log.calibrate.empty() && log.calibrate[i]) out->calibrate_samples.push_back(i);
     }
   }
   for (int j = 0; j < kJoints; ++j) {
@@ -382,9 +392,22 @@ void buildObservation(const ModelLayout& layout, const SosCoefficients& sos, int
   out->tau_train.resize(nr);
   out->w_validate = Eigen::MatrixXd::Zero(2 * nv, cols);
   out->tau_validate.resize(2 * nv);
+  const std::vector<std::size_t>& cal_idx = out->calibrate_samples;
+  const auto nc = static_cast<Eigen::Index>(cal_idx.size());
+  out->w_calibrate = Eigen::MatrixXd::Zero(2 * nc, cols);
+  out->tau_calibrate.resize(2 * nc);
+  out->force_calibrate.resize(nc);
   for (int j = 0; j < kJoints; ++j) {
     for (std::size_t k = 0; k < train_idx[j].size(); ++k) out->tau_train[offset[j] + k] = f.tau[j][train_idx[j][k]];
     for (Eigen::Index k = 0; k < nv; ++k) out->tau_validate[j * nv + k] = f.tau[j][val_idx[k]];
+    out->external_calibrate[j].resize(nc);
+    out->speed_calibrate[j].resize(nc);
+    for (Eigen::Index k = 0; k < nc; ++k) {
+      out->tau_calibrate[j * nc + k] = f.tau[j][cal_idx[k]];
+      out->external_calibrate[j][k] = f.external[j][cal_idx[k]];
+      out->speed_calibrate[j][k] = std::abs(f.dq[j][cal_idx[k]]);
+      if (j == 0) out->force_calibrate[k] = f.force[cal_idx[k]];
+    }
   }
   const auto lowpass = [&](const std::vector<double>& x) { return zeroPhaseFilter(sos, x, pad); };
   std::vector<double> rows[kJoints];
@@ -396,6 +419,7 @@ void buildObservation(const ModelLayout& layout, const SosCoefficients& sos, int
       const std::vector<double> wf = perSegment(segments, rows[j], lowpass);  // parallel filtering
       for (std::size_t k = 0; k < train_idx[j].size(); ++k) out->w_train(offset[j] + k, c) = wf[train_idx[j][k]];
       for (Eigen::Index k = 0; k < nv; ++k) out->w_validate(j * nv + k, c) = wf[val_idx[k]];
+      for (Eigen::Index k = 0; k < nc; ++k) out->w_calibrate(j * nc + k, c) = wf[cal_idx[k]];
     }
   }
 }
@@ -426,7 +450,10 @@ std::vector<Segment> usableSegments(const LogSignals& log, std::size_t edge) {
     const bool used = std::any_of(log.train.begin() + static_cast<std::ptrdiff_t>(begin),
                                   log.train.begin() + static_cast<std::ptrdiff_t>(i), [](bool b) { return b; }) ||
                       std::any_of(log.validate.begin() + static_cast<std::ptrdiff_t>(begin),
-                                  log.validate.begin() + static_cast<std::ptrdiff_t>(i), [](bool b) { return b; });
+                                  log.validate.begin() + static_cast<std::ptrdiff_t>(i), [](bool b) { return b; }) ||
+                      (!log.calibrate.empty() &&
+                       std::any_of(log.calibrate.begin() + static_cast<std::ptrdiff_t>(begin),
+                                   log.calibrate.begin() + static_cast<std::ptrdiff_t>(i), [](bool b) { return b; }));
     if (used && i - begin > 2 * edge) out.push_back(Segment{begin, i});
     begin = i;
   }
@@ -490,6 +517,12 @@ LogSignals upsampledLog(const LogSignals& log, int factor) {
   }
   fine.train.resize(m);
   fine.validate.resize(m);
+  const bool cal = !log.calibrate.empty();
+  if (cal) {
+    fine.calibrate.resize(m);
+    fine.force_n.resize(m);
+    for (int j = 0; j < kJoints; ++j) fine.external_nm[j].resize(m);
+  }
   if (!log.segment.empty()) fine.segment.resize(m);
   for (std::size_t k = 0; k < m; ++k) {
     const std::size_t i = k / static_cast<std::size_t>(factor);
@@ -500,6 +533,12 @@ LogSignals upsampledLog(const LogSignals& log, int factor) {
     }
     fine.train[k] = log.train[i];
     fine.validate[k] = log.validate[i];
+    if (cal) {
+      fine.calibrate[k] = log.calibrate[i];
+      fine.force_n[k] = sub == 0 ? log.force_n[i] : catmullRom(log.force_n, i, sub, factor);
+      for (int j = 0; j < kJoints; ++j)
+        fine.external_nm[j][k] = sub == 0 ? log.external_nm[j][i] : catmullRom(log.external_nm[j], i, sub, factor);
+    }
     if (!log.segment.empty()) fine.segment[k] = log.segment[i];
   }
   return fine;
@@ -524,6 +563,7 @@ bool identify(const ModelLayout& layout, const LogSignals& log, const IdentifySe
                                  out, error);
   out->decimation = decimation;
   for (std::size_t& k : out->validate_samples) k /= static_cast<std::size_t>(out->upsampling);
+  for (std::size_t& k : out->calibrate_samples) k /= static_cast<std::size_t>(out->upsampling);
   return ok;
 }
 

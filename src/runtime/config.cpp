@@ -272,6 +272,11 @@ EstimatorKind readEstimatorKind(const YamlSection& s, const std::string& key, co
 
 void readEstimator(const YamlSection& s, double rate_hz, EstimatorSettings* e) {
   e->enabled = s.boolean("enabled", e->enabled);
+  e->torque_scale_calibrated = s.has("torque_scale");
+  if (e->torque_scale_calibrated) {
+    e->torque_scale_source = s.source().overridden.count("estimator.torque_scale") ? "--set" : s.source().fileOf("estimator.torque_scale");
+  }
+  e->torque_scale = s.vec2("torque_scale", e->torque_scale, Range::between(kMinTorqueScale, kMaxTorqueScale));
   e->main = readEstimatorKind(s, "main", "residual", false);
   e->shadow = readEstimatorKind(s, "shadow", "momentum", true);
   if (e->shadow == e->main) s.fail("shadow", "must differ from estimator.main (or be none)");

@@ -601,13 +601,17 @@ bool ControlCycle::estimateForce(const CycleFrame& f, const DesiredState& desire
   if (!est.enabled) return true;
 
   const LearnedModel model{&controller_};
-  tau_residual_ = residual_.update(model, state_.angles, state_.joints.dq, state_.ddq_raw, state_.tau_measured_nm,
-                                   desired.dq, desired.ddq);
+  // The JR3 calibration (issue 28 item 6): the model is in the controller's units, so its
+  // residual is J^T f / (Km / Km_c); k = estimator.torque_scale (1 uncalibrated) undoes it
+  // before the pseudo-inverse, for the estimates, the compliance loop and detection alike.
+  const Vec2& k = est.torque_scale;
+  tau_residual_ = k.cwiseProduct(residual_.update(model, state_.angles, state_.joints.dq, state_.ddq_raw,
+                                                  state_.tau_measured_nm, desired.dq, desired.ddq));
   for (int i = 0; i < kJoints; ++i) {
     if (residual_.released(i)) momentum_.releaseHold(i);  // a real force arrived in the reversal window
   }
-  tau_momentum_ = momentum_.update(model, state_.angles, state_.joints.dq, state_.tau_measured_nm, state_.joints.dt_s,
-                                   desired.dq, desired.ddq);
+  tau_momentum_ = k.cwiseProduct(momentum_.update(model, state_.angles, state_.joints.dq, state_.tau_measured_nm,
+                                                  state_.joints.dt_s, desired.dq, desired.ddq));
   auto pick = [&](EstimatorKind kind) { return kind == EstimatorKind::kResidual ? tau_residual_ : tau_momentum_; };
   stages_main_ = post_main_.update(pick(est.main), desired.dq, j);
   state_.f_main_n = stages_main_.force_n;
@@ -632,9 +636,10 @@ bool ControlCycle::detectCollision(const CycleFrame& f, const DesiredState& nomi
 
   // The detection path: its own observer, never held, and its force by (3-5).
   const LearnedModel model{&controller_};
-  tau_detect_ = detect_observer_.update(model, state_.angles, state_.joints.dq, state_.tau_measured_nm,
-                                        state_.joints.dt_s, nominal.dq, nominal.ddq);
   const EstimatorSettings& est = config_.estimator;
+  tau_detect_ = est.torque_scale.cwiseProduct(detect_observer_.update(model, state_.angles, state_.joints.dq,
+                                                                      state_.tau_measured_nm, state_.joints.dt_s,
+                                                                      nominal.dq, nominal.ddq));
   f_detect_ = transposePseudoInverse(state_.jacobian, est.post.pinv_min_singular_m, est.post.pinv_damping_m).value *
               tau_detect_;
   const CollisionUpdate u = collision_.update(t_s_, tau_detect_, f_detect_, nominal.dq, nominal.ddq);

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include "armd/runtime/config.hpp"
 #include "armd/runtime/input_file.hpp"
 #include "armd/runtime/outputs.hpp"
 #include "armd/runtime/yaml_reader.hpp"
@@ -41,6 +42,10 @@ std::string learnedParamsToYaml(const LearnedParams& p) {
   out << YAML::Key << "parameters" << YAML::Value << kParams;
   out << YAML::Key << "joints" << YAML::Value << kJoints;
   out << YAML::Key << "hinge_feedforward" << YAML::Value << (p.desired_path_feedforward ? "desired" : "measured");
+  if (p.torque_scale_calibrated) {
+    out << YAML::Key << "torque_scale" << YAML::Value << YAML::Flow << YAML::BeginSeq << p.torque_scale[0]
+        << p.torque_scale[1] << YAML::EndSeq;
+  }
   out << YAML::Key << "a_hat" << YAML::Value << YAML::Flow << YAML::BeginSeq;
   for (int k = 0; k < kParams; ++k) out << p.a_hat[k];
   out << YAML::EndSeq;
@@ -86,6 +91,8 @@ LearnedParams loadLearnedParams(const std::string& path) {
   if (top.integer("joints", 0, Range::any()) != kJoints) top.fail("joints", "expected 2 joints");
   p.desired_path_feedforward =
       top.choice("hinge_feedforward", "measured", {"measured", "desired"}) == "desired";  // absent before issue 28
+  p.torque_scale_calibrated = top.has("torque_scale");  // absent: uncalibrated (and before issue 28 item 6)
+  p.torque_scale = top.vec2("torque_scale", p.torque_scale, Range::between(kMinTorqueScale, kMaxTorqueScale));
   if (!top.has("a_hat")) top.fail("a_hat", "missing");
   // The same limits as the configuration's controller.initial_a_hat (issue 11).
   const std::vector<double> a = top.numbers("a_hat", {}, kParams, Range::between(-kMaxAHat, kMaxAHat));

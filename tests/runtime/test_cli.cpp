@@ -270,6 +270,67 @@ TEST(CliForce, DynamicEstimateMeetsTheTargets) {
   expectForceEstimateMeetsTheIssue(summaryOf(dir.path())["force_estimate"]);
 }
 
+// One column of a CSV file with a header row, as numbers.
+std::vector<double> csvColumn(const std::string& path, const std::string& name) {
+  std::istringstream in(readFile(path));
+  std::string line;
+  std::getline(in, line);
+  int index = -1, c = 0;
+  std::istringstream header(line);
+  for (std::string cell; std::getline(header, cell, ','); ++c)
+    if (cell == name) index = c;
+  std::vector<double> out;
+  while (index >= 0 && std::getline(in, line)) {
+    std::istringstream row(line);
+    std::string cell;
+    for (int k = 0; k <= index; ++k) std::getline(row, cell, ',');
+    out.push_back(std::stod(cell));
+  }
+  return out;
+}
+
+// estimator.torque_scale (issue 28 item 6): without it the run says on stderr and in
+// summary.json that the scale is uncalibrated; with it both estimators' torque is that
+// many times the uncalibrated one; out of range it is refused, naming the key.
+TEST(CliForce, TorqueScaleIsSaidWhenUncalibratedAndScalesBothEstimators) {
+  TempDir dir;
+  const std::string base = "--config config/sim_estimate_dynamic.yaml --set run.max_duration_s=6 --log-dir ";
+  const auto unc = runArmdBinary(base + dir / "unc");
+  ASSERT_EQ(unc.exit_code, 0) << unc.output;
+  EXPECT_NE(unc.output.find("estimator.torque_scale: uncalibrated"), std::string::npos) << unc.output;
+  const YAML::Node u = summaryOf(dir / "unc")["torque_scale"];
+  EXPECT_FALSE(u["calibrated"].as<bool>());
+  EXPECT_TRUE(u["source"].IsNull());
+  EXPECT_EQ(u["value"][0].as<double>(), 1.0);
+
+  const auto cal = runArmdBinary(base + dir / "cal" + " --set estimator.torque_scale=[1.05,0.97]");
+  ASSERT_EQ(cal.exit_code, 0) << cal.output;
+  EXPECT_EQ(cal.output.find("uncalibrated"), std::string::npos) << cal.output;
+  const YAML::Node c = summaryOf(dir / "cal")["torque_scale"];
+  EXPECT_TRUE(c["calibrated"].as<bool>());
+  EXPECT_EQ(c["source"].as<std::string>(), "--set");
+  EXPECT_EQ(c["value"][1].as<double>(), 0.97);
+  const double k[2] = {1.05, 0.97};
+  for (const char* column : {"tau_residual1_nm", "tau_residual2_nm", "tau_momentum1_nm", "tau_momentum2_nm"}) {
+    const int j = column[std::string(column).size() - 4] - '1';
+    const std::vector<double> a = csvColumn(dir / "unc/control.csv", column), b = csvColumn(dir / "cal/control.csv", column);
+    ASSERT_EQ(a.size(), b.size());
+    ASSERT_GT(a.size(), 100u);
+    int compared = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      if (std::abs(a[i]) < 0.1) continue;
+      EXPECT_NEAR(b[i], k[j] * a[i], 1e-6 * std::abs(a[i]) + 1e-9) << column << " row " << i;
+      ++compared;
+    }
+    EXPECT_GT(compared, 10) << column;
+  }
+
+  const auto bad = runArmdBinary(base + dir / "bad" + " --set estimator.torque_scale=[3,1]");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("estimator.torque_scale"), std::string::npos) << bad.output;
+  EXPECT_FALSE(exists(dir / "bad"));
+}
+
 TEST(CliForce, ForceProfileCsvDrivesTheSimulationAndBadFilesAreRejected) {
   TempDir dir;
   // The hold starts at 69.1 s after 60 s of training; a 20 N push along z from 70.5 s.

@@ -11,7 +11,9 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "../support/test_util.hpp"
@@ -137,6 +139,132 @@ TEST(FrictionWorkflow, OnTheStribeckPlantNoPreslidingIsResolved) {
   EXPECT_EQ(at(hinge["presliding_rad"], 0), 0.0);
   EXPECT_EQ(at(hinge["presliding_rad"], 1), 0.0);
   EXPECT_EQ(hinge["feedforward"].as<std::string>(), "measured");
+}
+
+// The estimate's scale calibrated against the JR3 (issue 28 item 6, docs/friction.md): the
+// identification run with the operator's hand pushes (config/experiments/identify_pushes.yaml
+// standing in for the hand) on plants whose motors are off the data sheet, the scale fitted
+// by armd identify into the friction overlay, carried by the training into
+// learned_params.yaml, applied by the dynamic estimation. The plant's torque constants are
+// set here and never given to armd but as the plant's: the ratio comes from the run's data.
+struct ScaleCase {
+  const char* name;
+  double km_nm_per_a[2];  // the true motors'; the controller's data sheet is 0.0855 (config/base.yaml)
+  int seed;
+};
+
+std::string plantOf(const ScaleCase& c) {
+  char set[160];
+  std::snprintf(set, sizeof set, " --set sim.torque_constant_nm_per_a=[%.6g,%.6g] --set sim.seed=%d",
+                c.km_nm_per_a[0], c.km_nm_per_a[1], c.seed);
+  return std::string("config/plants/rig_like.yaml") + set;
+}
+
+struct ScaleRun {
+  YAML::Node identified, friction, learned, calibrated, uncalibrated;
+};
+
+ScaleRun runScaleWorkflow(const ScaleCase& c, const TempDir& dir) {
+  ScaleRun out;
+  const std::string plant = plantOf(c);
+  if (!run("--config config/identify_friction.yaml --config config/experiments/identify_pushes.yaml --config " + plant,
+           dir / "idf")
+           .IsMap()) {
+    return out;
+  }
+  const auto id = runArmdBinary("identify " + dir / "idf" + " --presliding");
+  EXPECT_EQ(id.exit_code, 0) << id.output;
+  std::printf("%s: armd identify:\n%s\n", c.name, id.output.substr(id.output.find("torque scale")).c_str());
+  out.identified = YAML::LoadFile(dir / "idf/identified.json");
+  out.friction = YAML::LoadFile(dir / "idf/friction.yaml");
+  if (!run("--config config/train.yaml --config " + plant + " --config " + dir / "idf/friction.yaml", dir / "train")
+           .IsMap()) {
+    return out;
+  }
+  out.learned = YAML::LoadFile(dir / "train/learned_params.yaml");
+  const std::string dynamic = "--config config/estimate_dynamic.yaml --config " + plant +
+                              " --config config/experiments/estimate_dynamic_pushes.yaml --set params.load=" +
+                              dir / "train/learned_params.yaml";
+  out.calibrated = run(dynamic, dir / "calibrated");
+  // Beside it, the same model uncalibrated: the configuration's own scale (1, 1) wins.
+  out.uncalibrated = run(dynamic + " --set estimator.torque_scale=[1,1]", dir / "uncalibrated");
+  return out;
+}
+
+// Each axis's RMS against the simulated truth, main and observer.
+void printRms(const char* what, const YAML::Node& summary) {
+  const YAML::Node t = summary["force_estimate"]["truth"];
+  std::printf("  %-13s main RMS %.3f / %.3f / %.3f N, observer RMS %.3f / %.3f / %.3f N\n", what,
+              at(t["main"]["rms_n"], 0), at(t["main"]["rms_n"], 1), at(t["main"]["rms_n"], 2),
+              at(t["shadow"]["rms_n"], 0), at(t["shadow"]["rms_n"], 1), at(t["shadow"]["rms_n"], 2));
+}
+
+// +10 / -8 % (seed 1) and -7 / +9 % (seed 2): the fitted ratio within 1 % of the truth
+// (the truth: the plant's Km over the data sheet's), saved and applied; the calibrated
+// dynamic RMS on each axis below the uncalibrated one's worst and within the must (below,
+// the known-miss sibling holds what is missed).
+constexpr ScaleCase kScaleCases[] = {{"+10/-8 %, seed 1", {0.09405, 0.07866}, 1},
+                                     {"-7/+9 %, seed 2", {0.079515, 0.093195}, 2}};
+
+void checkScaleRun(const ScaleCase& c, const ScaleRun& r, double rms_limit_n) {
+  ASSERT_TRUE(r.identified.IsMap() && r.calibrated.IsMap() && r.uncalibrated.IsMap()) << c.name;
+  const YAML::Node scale = r.identified["torque_scale"];
+  ASSERT_TRUE(scale["calibrated"].as<bool>()) << c.name << ": " << scale["reason"];
+  for (int j = 0; j < 2; ++j) {
+    const double truth = c.km_nm_per_a[j] / 0.0855;
+    EXPECT_NEAR(at(scale["truth"], j), truth, 1e-12) << c.name;
+    EXPECT_NEAR(at(scale["ratio"], j), truth, 0.01 * truth) << c.name << " joint " << j + 1;
+    EXPECT_GT(at(scale["std_error"], j), 0.0);
+    EXPECT_LT(at(scale["std_error"], j), 0.005 * truth) << c.name << " joint " << j + 1;
+    EXPECT_GT(at(scale["r_squared"], j), 0.95) << c.name << " joint " << j + 1;
+    // Saved beside the friction parameters, carried by the training.
+    EXPECT_EQ(at(r.friction["estimator"]["torque_scale"], j), at(r.learned["torque_scale"], j));
+    EXPECT_NEAR(at(r.learned["torque_scale"], j), at(scale["ratio"], j), 1e-6);
+  }
+  EXPECT_TRUE(r.calibrated["torque_scale"]["calibrated"].as<bool>());
+  EXPECT_NE(r.calibrated["torque_scale"]["source"].as<std::string>().find("learned_params.yaml"), std::string::npos);
+  EXPECT_EQ(r.uncalibrated["torque_scale"]["source"].as<std::string>(), "--set");
+  std::printf("%s:\n", c.name);
+  printRms("calibrated", r.calibrated);
+  printRms("uncalibrated", r.uncalibrated);
+  const YAML::Node cal = r.calibrated["force_estimate"]["truth"], unc = r.uncalibrated["force_estimate"]["truth"];
+  double worst_uncalibrated = 0.0;
+  for (int k = 0; k < 3; ++k) worst_uncalibrated = std::max(worst_uncalibrated, at(unc["main"]["rms_n"], k));
+  for (const char* e : {"main", "shadow"}) {
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_LE(at(cal[e]["rms_n"], k), rms_limit_n) << c.name << " " << e << " axis " << k;
+      EXPECT_LT(at(cal[e]["rms_n"], k), worst_uncalibrated) << c.name << " " << e << " axis " << k;
+    }
+  }
+  EXPECT_EQ(r.calibrated["collision"]["count"].as<int>(), 0) << c.name;
+}
+
+TEST(FrictionWorkflow, TheTorqueScaleIsCalibratedAgainstTheJr3OnMotorsOffTheDataSheet) {
+  const ScaleCase& c = kScaleCases[0];
+  TempDir dir;
+  checkScaleRun(c, runScaleWorkflow(c, dir), 0.8);
+}
+
+TEST(FrictionWorkflow, TheTorqueScaleIsCalibratedWithTheOtherSignsAndSeed) {
+  const ScaleCase& c = kScaleCases[1];
+  TempDir dir;
+  checkScaleRun(c, runScaleWorkflow(c, dir), 0.8);
+}
+
+// Without the pushes (the rig-like plant's own run, no JR3 force in jr3_pushes), identify
+// says why on stderr and writes no scale into the overlay.
+TEST(FrictionWorkflow, WithoutPushesTheScaleIsUncalibratedAndSaysSo) {
+  TempDir dir;
+  const std::string plant = "config/plants/rig_like.yaml";
+  ASSERT_TRUE(run("--config config/identify_friction.yaml --config " + plant, dir / "idf").IsMap());
+  const auto id = runArmdBinary("identify " + dir / "idf" + " --presliding");
+  EXPECT_EQ(id.exit_code, 0) << id.output;
+  EXPECT_NE(id.output.find("armd identify: the torque scale is uncalibrated: "), std::string::npos) << id.output;
+  EXPECT_NE(id.output.find("no pushes to fit"), std::string::npos) << id.output;
+  const YAML::Node identified = YAML::LoadFile(dir / "idf/identified.json");
+  EXPECT_FALSE(identified["torque_scale"]["calibrated"].as<bool>());
+  const YAML::Node friction = YAML::LoadFile(dir / "idf/friction.yaml");
+  EXPECT_FALSE(friction["estimator"].IsDefined());  // the estimators' side: test_cli.cpp (TorqueScale*)
 }
 
 }  // namespace

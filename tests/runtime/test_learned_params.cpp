@@ -102,5 +102,33 @@ TEST(LearnedParams, TruncatedCorruptOrMismatchedFilesAreRejectedWithFileAndKey) 
   EXPECT_EQ(c.aHat(), Vec9::Zero());  // nothing installed
 }
 
+// estimator.torque_scale's JR3 calibration (issue 28 item 6) rides beside the friction:
+// absent is uncalibrated (a file from before it loads), present round-trips, out of range
+// or malformed is refused naming the file, line and key.
+TEST(LearnedParams, TorqueScaleRoundTripsAndABadOneIsRefusedWithFileAndKey) {
+  TempDir dir;
+  LearnedParams p = captureLearnedParams(trainedController(), "c.yaml", 1.0);
+  const std::string uncalibrated = learnedParamsToYaml(p);
+  EXPECT_EQ(uncalibrated.find("torque_scale"), std::string::npos);
+  test::writeFile(dir / "u.yaml", uncalibrated);
+  EXPECT_FALSE(loadLearnedParams(dir / "u.yaml").torque_scale_calibrated);
+  p.torque_scale_calibrated = true;
+  p.torque_scale = Vec2(1.0512345678901234, 0.9187654321);
+  const std::string good = learnedParamsToYaml(p);
+  test::writeFile(dir / "c.yaml", good);
+  const LearnedParams back = loadLearnedParams(dir / "c.yaml");
+  EXPECT_TRUE(back.torque_scale_calibrated);
+  EXPECT_EQ(back.torque_scale, p.torque_scale);
+  for (const std::string& value : {"[3.0, 1.0]", "[1.0]", "[0.1, 1.0]", "[.nan, 1.0]", "1.05"}) {
+    std::string bad = good;
+    const auto at = bad.find("torque_scale: [");
+    bad.replace(at + 14, bad.find(']', at) + 1 - (at + 14), value);
+    test::writeFile(dir / "b.yaml", bad);
+    const std::string err = errorOf(dir / "b.yaml");
+    EXPECT_NE(err.find(dir / "b.yaml"), std::string::npos) << value << ": " << err;
+    EXPECT_NE(err.find("torque_scale"), std::string::npos) << value << ": " << err;
+  }
+}
+
 }  // namespace
 }  // namespace armd

@@ -91,6 +91,12 @@ struct LogSignals {
   // changes): the filters run within each segment, and 3 / cut-off seconds at both ends of
   // each are left out (the filters' transients). Empty: the whole record is one segment.
   std::vector<int> segment;
+  // The torque scale's samples (issue 28 item 6, torque_scale.hpp; empty: none): filtered as
+  // the others, W and the torque returned on them (Identification::*_calibrate), with the
+  // JR3's joint torque and force beside them through the same low-pass.
+  std::vector<bool> calibrate;
+  std::vector<double> external_nm[kJoints];  // (J^T f_JR3)_j per sample [N m]
+  std::vector<double> force_n;               // |f_JR3| per sample [N]
 };
 
 // A segment's samples [begin, end).
@@ -127,6 +133,12 @@ struct Identification {
   Eigen::MatrixXd w_validate;    // W on the decimated validation samples (joint 1 rows, then joint 2)
   Eigen::VectorXd tau_validate;  // the filtered torque there
   std::vector<std::size_t> validate_samples;  // which samples of the log those rows are
+  // On the decimated calibration samples (LogSignals::calibrate; joint 1 rows, then joint 2):
+  // W and the torque, and, per sample, the filtered J^T f_JR3, |f_JR3| and |dq|.
+  Eigen::MatrixXd w_calibrate;
+  Eigen::VectorXd tau_calibrate;
+  std::vector<std::size_t> calibrate_samples;
+  Eigen::VectorXd external_calibrate[kJoints], speed_calibrate[kJoints], force_calibrate;
   Vec2 velocity_min = Vec2::Zero(), velocity_max = Vec2::Zero();  // dq over the training samples
 };
 

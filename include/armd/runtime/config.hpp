@@ -97,6 +97,11 @@ struct SafetySettings {
 enum class EstimatorKind { kNone, kResidual, kMomentum };
 enum class ForceReference { kSimTruth, kSensor, kNone };
 
+// estimator.torque_scale's range: a torque constant off its data sheet by more than this
+// is a wiring or configuration error, not a calibration.
+constexpr double kMinTorqueScale = 0.5;
+constexpr double kMaxTorqueScale = 2.0;
+
 struct EstimatorSettings {
   bool enabled = false;
   EstimatorKind main = EstimatorKind::kResidual;     // feeds the controller (issue 4)
@@ -108,6 +113,12 @@ struct EstimatorSettings {
   ForceReference reference = ForceReference::kSimTruth;  // what the estimate is scored against
   double score_rate_hz = 1000.0;
   double zero_force_below_n = 0.5;                   // reference norm below this counts as "no force"
+  // Per joint, true Km / the controller's Km, calibrated against the JR3 by armd identify
+  // (issue 28 item 6, core/torque_scale.hpp): both estimators' torque (and the detection
+  // observer's) is multiplied by it before the pseudo-inverse. Absent: uncalibrated, 1.
+  bool torque_scale_calibrated = false;
+  Vec2 torque_scale = Vec2::Ones();
+  std::string torque_scale_source;  // the file it came from: a config file, or params.load's model
 };
 
 struct FtsConfig {

@@ -24,6 +24,11 @@ struct LearnedParams {
   // from armd identify --presliding): part of the model, applied with it on load.
   double presliding_rad[kJoints] = {0, 0};
   bool desired_path_feedforward = false;  // controller.hinge.feedforward the model was learned with
+  // estimator.torque_scale of the training's configuration (from armd identify's overlay,
+  // issue 28 item 6): true Km / the controller's Km per joint, calibrated against the JR3.
+  // Saved beside the friction parameters; absent: uncalibrated.
+  bool torque_scale_calibrated = false;
+  Vec2 torque_scale = Vec2::Ones();
   std::string source_config;
   std::string armd_version;
   double trained_s = 0.0;  // adaptation time that produced them
