@@ -280,9 +280,10 @@ TEST(FrictionWorkflow, KnownMiss_TheCalibratedDynamicEstimateIsWithinPoint8N) {
 TEST(FrictionWorkflow, WithoutPushesTheScaleIsUncalibratedAndSaysSo) {
   TempDir dir;
   const std::string plant = "config/plants/rig_like.yaml";
-  // Shortened (the range 30 s, the sweeps 100 s): the scale's part needs no more.
+  // Shortened (the range 20 s, the sweeps one 100 s period): the scale's part needs no more.
   ASSERT_TRUE(run("--config config/identify_friction.yaml --config " + plant +
-                      " --set trajectory.phases.1.duration_s=30 --set trajectory.phases.3.duration_s=100",
+                      " --set trajectory.phases.1.duration_s=20 --set trajectory.phases.3.duration_s=100"
+                      " --set trajectory.phases.3.joint2.0.frequency_hz=0.01",
                   dir / "idf")
                   .IsMap());
   const auto id = runArmdBinary("identify " + dir / "idf" + " --presliding");
