@@ -76,16 +76,23 @@ double SimBackend::realTimeS() noexcept {
 void SimBackend::advanceTo(double t_s) noexcept {
   const double interval_s = t_s - time_s_;
   if (!(interval_s > 0.0)) return;
-  // Pieces of at most one period, so that the force script and the substeps keep their
-  // resolution over a long interval; the command is held across all of them.
+  // Pieces of one period, then what is left, so that the force script and the substeps
+  // keep their resolution over a long interval; the command is held across all of them and
+  // the current loop advanced piece by piece. Whole periods first, not equal parts: an
+  // interval a few ns over a period is that period (the untimed step) and a few ns more,
+  // where cut in two halves it had the current at its middle over its first half -- under
+  // any jitter, on every other cycle, another current loop than the untimed plant's, which
+  // a real one is not (issue 30: it was the rig-like dynamic estimation's miss).
   const double period_s = 1.0 / settings_.rate_hz;
   const long pieces = std::max(1L, static_cast<long>(std::ceil(interval_s / period_s - 1e-9)));
-  const double h = interval_s / static_cast<double>(pieces);
+  const double start_s = time_s_;
   for (long k = 1; k <= pieces; ++k) {
+    const double end_s = k == pieces ? t_s : start_s + static_cast<double>(k) * period_s;
+    const double h = end_s - time_s_;
     const Vec2& torque = sensors_.heldTorque(h);
     plant_.setTime(time_s_);
     plant_.step(torque, f_ext_, h);
-    time_s_ = k == pieces ? t_s : time_s_ + h;
+    time_s_ = end_s;
     plant_.setTime(time_s_);
     f_ext_ = force_script_.at(time_s_);
   }

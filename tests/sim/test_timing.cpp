@@ -200,6 +200,44 @@ TEST(TimedSimBackend, AtZeroLatencyItIsTheUntimedPlant) {
   }
 }
 
+// Issue 30: any jitter, 10 ns too, moved the rig-like dynamic estimation by about its whole
+// margin. Half of the jittered intervals are a few ns longer than a period and were cut
+// into two pieces, each with its own current-loop update: over the first half the torque
+// was the current at the interval's middle instead of at its end, another current loop on
+// every other cycle. Here the sample instants jitter by at most 10 ns (no offset): the arm
+// stays the untimed plant's, to what it moves in those 10 ns (taken out to first order)
+// and what 10 ns of current-loop settling can change: 1.2e-7 rad in 2 s (3.7e-4 rad when
+// the current loop was advanced per piece).
+TEST(TimedSimBackend, ANanosecondJitterLeavesTheArmAsUntimed) {
+  SimSettings s = swinging();
+  s.computation_delay_cycles = 1;
+  s.current_loop_time_constant_s = 0.0003;
+  s.plant.substeps = 8;
+  s.plant.friction[0].kind = FrictionModel::Kind::kStribeck;
+  s.plant.friction[0].coulomb_nm = 5.5;
+  s.plant.friction[0].static_nm = 7.0;
+  SimSettings timed = s;
+  timed.wakeup_latency = tableFromCounts({0.0}, {0.01}, {1.0}, "0 to 10 ns");
+  SimBackend a(s), b(timed);
+  RawInputs ia, ib;
+  double worst_rad = 0.0;
+  for (int k = 0; k < 6000; ++k) {
+    ASSERT_TRUE(a.read(ia).ok);
+    ASSERT_TRUE(b.read(ib).ok);
+    const double late_s = ib.sample_time_s[0] - ia.sample_time_s[0];
+    ASSERT_GE(late_s, -1e-12) << k;
+    ASSERT_LE(late_s, 1.001e-8) << k;
+    for (int i = 0; i < kJoints; ++i) {
+      const double untimed_rad = a.plant().q()[i] + a.plant().dq()[i] * late_s;
+      worst_rad = std::max(worst_rad, std::abs(b.plant().q()[i] - untimed_rad));
+    }
+    const Vec2 v(3.0 * std::sin(0.002 * k), -2.0 * std::cos(0.003 * k));
+    ASSERT_TRUE(a.write(v).ok);
+    ASSERT_TRUE(b.write(v).ok);
+  }
+  EXPECT_LT(worst_rad, 1e-6);
+}
+
 TEST(TimedSimBackend, AnOutputLaterThanAPeriodRephasesTheScheduleAsTheRealtimeLoopDoes) {
   SimSettings s = swinging();
   s.wakeup_latency = tableFromCounts({400.0}, {400.0}, {1.0}, "400 us always");
