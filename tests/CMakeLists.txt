@@ -93,24 +93,25 @@ target_link_libraries(armd_timing_tests PRIVATE armd_app nlohmann_json::nlohmann
 target_compile_definitions(armd_timing_tests PRIVATE ARMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ARMD_BINARY="$<TARGET_FILE:armd>")
 add_dependencies(armd_timing_tests armd)
 gtest_discover_tests(armd_timing_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
-# The PREEMPT_RT profile on the rig-like training and dynamic estimation, virtual time: one
-# run of tools/timing_profiles.py (baseline and profile) checked twice: the issue's must
-# (a known miss: the dynamic estimation moves by up to 106 % of its margin, README) and what
-# holds today (training within 10 % of every margin, the estimation held to its numbers).
+# The PREEMPT_RT profile on the rig-like training and dynamic estimation, virtual time: 8
+# realisations of each (tools/timing_spread.py: the arm started 0-7 nrad off home, the
+# latencies drawn with seeds 1-8; one pair cannot tell the profile from the realisation)
+# checked twice on the means: the issue's must (a known miss: the dynamic estimation's
+# RMS z moves by 14.6 % of its margin, within its spread, README) and what holds today
+# (training within 10 % of every margin, every realisation's estimation held to its numbers).
 add_test(NAME TimingProfiles.RigLikePreemptRtRuns
-  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/timing_profiles.py --armd $<TARGET_FILE:armd>
-          --out ${CMAKE_CURRENT_BINARY_DIR}/timing_profiles_ci --plants rig_like --profiles virtual,preempt_rt
-          --tasks train,estimate_dynamic
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/timing_spread.py --armd $<TARGET_FILE:armd>
+          --out ${CMAKE_CURRENT_BINARY_DIR}/timing_spread_ci --n 8 --jobs 2
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(TimingProfiles.RigLikePreemptRtRuns PROPERTIES TIMEOUT 1200 FIXTURES_SETUP timing_rig_like)
+set_tests_properties(TimingProfiles.RigLikePreemptRtRuns PROPERTIES TIMEOUT 3000 FIXTURES_SETUP timing_rig_like)
 add_test(NAME TimingProfiles.RigLikePreemptRtHoldsTrainingAndTodaysEstimation
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sim/check_timing_profiles.py
-          ${CMAKE_CURRENT_BINARY_DIR}/timing_profiles_ci/results.json hold)
+          ${CMAKE_CURRENT_BINARY_DIR}/timing_spread_ci/spread.json hold)
 set_tests_properties(TimingProfiles.RigLikePreemptRtHoldsTrainingAndTodaysEstimation PROPERTIES
   FIXTURES_REQUIRED timing_rig_like)
 add_test(NAME TimingProfiles.KnownMiss_RigLikePreemptRtMovesNoMustBeyond10PctOfItsMargin
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sim/check_timing_profiles.py
-          ${CMAKE_CURRENT_BINARY_DIR}/timing_profiles_ci/results.json must)
+          ${CMAKE_CURRENT_BINARY_DIR}/timing_spread_ci/spread.json must)
 set_tests_properties(TimingProfiles.KnownMiss_RigLikePreemptRtMovesNoMustBeyond10PctOfItsMargin PROPERTIES
   FIXTURES_REQUIRED timing_rig_like LABELS known_miss)
 

@@ -38,7 +38,7 @@
 # - CliRig.WithoutTheHardwareTrain...: a wall-clock bound (refused within 1 s) for the
 #   Release binary; the instrumented armd's start-up takes 2.2 s on a loaded machine. The
 #   real libcomedi's failure path runs here in armd_comedi_reallib_tests.
-# - TimingProfiles.RigLike*: tools/timing_profiles.py's rig-like trainings and dynamic
+# - TimingProfiles.RigLike*: tools/timing_spread.py's 16 rig-like trainings and dynamic
 #   estimations, with and without the PREEMPT_RT profile (issue 30); the replay itself runs
 #   here in armd_timing_tests' short virtual runs (TimingProfiles.APreemptRtReplay... and the others).
 # (<binary>_NOT_BUILT: the placeholder test CTest adds for a test binary not built here.)
