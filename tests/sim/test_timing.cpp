@@ -173,7 +173,9 @@ TEST(TimedSimBackend, EachSampleIsThePlantAtItsDelayedInstant) {
   EXPECT_GT(previous_s, 600.0 / 3000);        // and the time line slipped behind the releases
 }
 
-TEST(TimedSimBackend, AtZeroLatencyItIsTheUntimedPlant) {
+// The swinging arm behind the rig-like plant's drive: one cycle of computation delay, a
+// 0.3 ms current loop, stiff stiction on joint 1 (8 RK4 substeps).
+SimSettings swingingOnTheRigsDrive() {
   SimSettings s = swinging();
   s.computation_delay_cycles = 1;
   s.current_loop_time_constant_s = 0.0003;
@@ -181,6 +183,11 @@ TEST(TimedSimBackend, AtZeroLatencyItIsTheUntimedPlant) {
   s.plant.friction[0].kind = FrictionModel::Kind::kStribeck;
   s.plant.friction[0].coulomb_nm = 5.5;
   s.plant.friction[0].static_nm = 7.0;
+  return s;
+}
+
+TEST(TimedSimBackend, AtZeroLatencyItIsTheUntimedPlant) {
+  SimSettings s = swingingOnTheRigsDrive();
   s.monitor_noise_std_v = 0.004;
   SimSettings timed = s;
   timed.wakeup_latency = tableFromCounts({0.0}, {0.0}, {1.0}, "no latency");
@@ -209,13 +216,7 @@ TEST(TimedSimBackend, AtZeroLatencyItIsTheUntimedPlant) {
 // and what 10 ns of current-loop settling can change: 1.2e-7 rad in 2 s (3.7e-4 rad when
 // the current loop was advanced per piece).
 TEST(TimedSimBackend, ANanosecondJitterLeavesTheArmAsUntimed) {
-  SimSettings s = swinging();
-  s.computation_delay_cycles = 1;
-  s.current_loop_time_constant_s = 0.0003;
-  s.plant.substeps = 8;
-  s.plant.friction[0].kind = FrictionModel::Kind::kStribeck;
-  s.plant.friction[0].coulomb_nm = 5.5;
-  s.plant.friction[0].static_nm = 7.0;
+  const SimSettings s = swingingOnTheRigsDrive();
   SimSettings timed = s;
   timed.wakeup_latency = tableFromCounts({0.0}, {0.01}, {1.0}, "0 to 10 ns");
   SimBackend a(s), b(timed);
