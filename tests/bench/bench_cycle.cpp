@@ -109,35 +109,59 @@ class ReplayHal final : public Hal {
   std::uint64_t tick_ = 0;
 };
 
-template <typename MakeHal>
-void runCycleBenchmark(benchmark::State& state, MakeHal make_hal, bool with_estimator = false) {
-  LoadedConfig loaded = trainingConfig(with_estimator);
-  auto hal = make_hal(loaded);
+// Times cycle.step() on `loaded` over `hal`; the logger's share (draining the queues) is
+// outside the timed region. A replayed arm cannot follow the plan, so the cycle's safety
+// stops it (a saturated output after about 0.6 s of training): the stopping step is not
+// counted, and the cycle is started again outside the timed region, so that only running
+// cycles are timed. Returns the number of such restarts (counter "restarts").
+int timeCycleSteps(benchmark::State& state, const LoadedConfig& loaded, Hal& hal) {
   SpscQueue<ControlRecord> control_queue(1 << 14);
   SpscQueue<ParamsRecord> params_queue(64);
-  ControlCycle cycle(loaded.config, *hal, control_queue, params_queue);
+  ControlCycle cycle(loaded.config, hal, control_queue, params_queue);
   std::string error;
   cycle.configure(&error);
   cycle.start();
   Percentiles pct(2000000);
   std::uint64_t n = 0;
+  int restarts = 0;
+  const auto drainQueues = [&] {
+    ControlRecord r;
+    while (control_queue.tryPop(r)) {
+    }
+    ParamsRecord p;
+    while (params_queue.tryPop(p)) {
+    }
+  };
   for (auto _ : state) {
     const double t0 = nowNs();
     const CycleStatus s = cycle.step();
-    pct.add(nowNs() - t0);
+    const double t1 = nowNs();
     benchmark::DoNotOptimize(s);
-    if ((++n & 1023) == 0) {  // the logger's share, outside the timed region
+    if (s != CycleStatus::kRunning) {
       state.PauseTiming();
-      ControlRecord r;
-      while (control_queue.tryPop(r)) {
-      }
-      ParamsRecord p;
-      while (params_queue.tryPop(p)) {
-      }
+      drainQueues();
+      cycle.start();
+      ++restarts;
+      state.ResumeTiming();
+      continue;
+    }
+    pct.add(t1 - t0);
+    if ((++n & 1023) == 0) {
+      state.PauseTiming();
+      drainQueues();
       state.ResumeTiming();
     }
   }
   pct.publish(state);
+  state.counters["restarts"] = restarts;
+  return restarts;
+}
+
+template <typename MakeHal>
+void runCycleBenchmark(benchmark::State& state, MakeHal make_hal, bool with_estimator = false) {
+  LoadedConfig loaded = trainingConfig(with_estimator);
+  auto hal = make_hal(loaded);
+  timeCycleSteps(state, loaded, *hal);
 }
 
 void BM_CyclePlantExcluded(benchmark::State& state) {
@@ -322,34 +346,8 @@ void runRigCycleBenchmark(benchmark::State& state, bool path_model) {
   LoadedConfig loaded;
   loadConfig({dir + "train.yaml", dir + "plants/rig_like_lugre.yaml"}, sets, &loaded);
   sim::SimBackend hal(sim::readSimSettings(simSection(loaded), loaded.config));
-  SpscQueue<ControlRecord> control_queue(1 << 14);
-  SpscQueue<ParamsRecord> params_queue(64);
-  ControlCycle cycle(loaded.config, hal, control_queue, params_queue);
-  std::string error;
-  cycle.configure(&error);
-  cycle.start();
-  Percentiles pct(2000000);
-  std::uint64_t n = 0;
-  bool stopped = false;
-  for (auto _ : state) {
-    const double t0 = nowNs();
-    const CycleStatus s = cycle.step();
-    pct.add(nowNs() - t0);
-    stopped |= s != CycleStatus::kRunning;
-    benchmark::DoNotOptimize(s);
-    if ((++n & 1023) == 0) {
-      state.PauseTiming();
-      ControlRecord r;
-      while (control_queue.tryPop(r)) {
-      }
-      ParamsRecord p;
-      while (params_queue.tryPop(p)) {
-      }
-      state.ResumeTiming();
-    }
-  }
-  if (stopped) state.SkipWithError(cycle.stats().fault_what);  // it would time a stopped cycle
-  pct.publish(state);
+  // On the simulated plant the cycle never stops: a restart would mean a fault to look at.
+  if (timeCycleSteps(state, loaded, hal) > 0) state.SkipWithError("the cycle stopped on the simulated plant");
 }
 void BM_RigCycleWithEstimatorsVelocityOnlyHinge(benchmark::State& state) { runRigCycleBenchmark(state, false); }
 void BM_RigCycleWithEstimatorsPathModel(benchmark::State& state) { runRigCycleBenchmark(state, true); }

@@ -50,6 +50,30 @@ YAML::Node identifyFriction(const std::string& plant, const TempDir& dir) {
 
 double at(const YAML::Node& list, int i) { return list[i].as<double>(); }
 
+// Each joint's identified presliding distance resolved, between a fifth and twice the plant's
+// f_c / sigma_0 order (1e-4 rad).
+void expectPreslidingResolved(const YAML::Node& friction) {
+  ASSERT_TRUE(friction.IsMap());
+  const YAML::Node hinge = friction["controller"]["hinge"];
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_GE(at(hinge["presliding_rad"], i), 2e-5) << "joint " << i + 1;
+    EXPECT_LE(at(hinge["presliding_rad"], i), 2e-4) << "joint " << i + 1;
+  }
+  EXPECT_EQ(hinge["feedforward"].as<std::string>(), "desired");
+}
+
+// The training with the identification's overlay: it completes, a1 / a3 / a8 / a9 within 10 %.
+YAML::Node trainWithIdentifiedFriction(const std::string& plant, const TempDir& dir) {
+  const YAML::Node train =
+      run("--config config/train.yaml --config " + plant + " --config " + dir / "idf/friction.yaml", dir / "train");
+  if (!train.IsMap()) return train;
+  EXPECT_EQ(train["exit_reason"].as<std::string>(), "completed");
+  for (const char* a : {"a1", "a3", "a8", "a9"}) {
+    EXPECT_LE(std::abs(train["significant_error_controller_units_pct"][a].as<double>()), 10.0) << a;
+  }
+  return train;
+}
+
 // Issue 28's estimation musts on one run, both estimators against the simulated truth.
 void expectEstimationMusts(const YAML::Node& summary, double max_n, double rms_n, const char* what) {
   ASSERT_TRUE(summary.IsMap()) << what;
@@ -149,25 +173,13 @@ constexpr double kTodayReversalWindowNm[2] = {2.59, 1.11};
 TEST(FrictionWorkflow, OnTheLugrePlantTheIdentifiedModelMeetsTheIssue) {
   TempDir dir;
   const std::string plant = "config/plants/rig_like_lugre.yaml";
-  const YAML::Node friction = identifyFriction(plant, dir);
-  ASSERT_TRUE(friction.IsMap());
-  const YAML::Node hinge = friction["controller"]["hinge"];
-  for (int i = 0; i < 2; ++i) {  // the plant's f_c / sigma_0 is 1e-4 rad; identified 5e-5 / 1e-4
-    EXPECT_GE(at(hinge["presliding_rad"], i), 2e-5) << "joint " << i + 1;
-    EXPECT_LE(at(hinge["presliding_rad"], i), 2e-4) << "joint " << i + 1;
-  }
-  EXPECT_EQ(hinge["feedforward"].as<std::string>(), "desired");
+  expectPreslidingResolved(identifyFriction(plant, dir));  // f_c / sigma_0 1e-4 rad; identified 5e-5 / 1e-4
 
   // Training: a1 / a3 / a8 / a9 -5.8 / +2.0 / -2.4 / -6.9 % (today a9 -23.8 %); friction over
   // the whole visited range 8.8 / 12.0 % of peak (today 82.6 / 89.1 %); the reversal window
   // 0.66 / 0.34 N m; validation unfiltered 7.3 / 12.5 % (today 12.5 / 21.1 %).
-  const YAML::Node train =
-      run("--config config/train.yaml --config " + plant + " --config " + dir / "idf/friction.yaml", dir / "train");
+  const YAML::Node train = trainWithIdentifiedFriction(plant, dir);
   ASSERT_TRUE(train.IsMap());
-  EXPECT_EQ(train["exit_reason"].as<std::string>(), "completed");
-  for (const char* a : {"a1", "a3", "a8", "a9"}) {
-    EXPECT_LE(std::abs(train["significant_error_controller_units_pct"][a].as<double>()), 10.0) << a;
-  }
   const YAML::Node v = train["validation"];
   ASSERT_TRUE(v.IsMap());
   for (int i = 0; i < 2; ++i) {
@@ -255,22 +267,11 @@ const char* const kSecondLugreCase =
 TEST(FrictionWorkflow, OnASecondLugreCaseAndUnseenPushesTheModelHolds) {
   TempDir dir;
   const std::string plant = kSecondLugreCase;
-  const YAML::Node friction = identifyFriction(plant, dir);
-  ASSERT_TRUE(friction.IsMap());
-  const YAML::Node hinge = friction["controller"]["hinge"];
-  for (int i = 0; i < 2; ++i) {  // identified 1e-4 / 5e-5 rad
-    EXPECT_GE(at(hinge["presliding_rad"], i), 2e-5) << "joint " << i + 1;
-    EXPECT_LE(at(hinge["presliding_rad"], i), 2e-4) << "joint " << i + 1;
-  }
+  expectPreslidingResolved(identifyFriction(plant, dir));  // identified 1e-4 / 5e-5 rad
   // Training: -4.95 / -0.29 / -1.84 / -5.85 %; friction 9.3 / 19.5 % of peak; validation
   // unfiltered 6.9 / 11.2 % (joint 2 a known miss of the 10 %); reversal window 0.61 / 0.51 N m.
-  const YAML::Node train =
-      run("--config config/train.yaml --config " + plant + " --config " + dir / "idf/friction.yaml", dir / "train");
+  const YAML::Node train = trainWithIdentifiedFriction(plant, dir);
   ASSERT_TRUE(train.IsMap());
-  EXPECT_EQ(train["exit_reason"].as<std::string>(), "completed");
-  for (const char* a : {"a1", "a3", "a8", "a9"}) {
-    EXPECT_LE(std::abs(train["significant_error_controller_units_pct"][a].as<double>()), 10.0) << a;
-  }
   for (int i = 0; i < 2; ++i) EXPECT_LE(at(train["friction_error_pct_of_peak"], i), 25.0) << "joint " << i + 1;
   EXPECT_LE(at(train["validation"]["torque_rms_error_pct"], 0), 10.0);
   EXPECT_LE(at(train["validation"]["torque_rms_error_pct"], 1), 12.0);  // 11.2 %: the known miss below
